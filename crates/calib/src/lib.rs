@@ -1,0 +1,2 @@
+//! skypol-calib (placeholder; see ARCHITECTURE.md).
+#![deny(missing_docs)]

@@ -1,0 +1,2 @@
+//! skypol-render (placeholder; see ARCHITECTURE.md).
+#![deny(missing_docs)]

@@ -1,0 +1,2 @@
+//! skypol-sensor (placeholder; see ARCHITECTURE.md).
+#![deny(missing_docs)]

@@ -1,0 +1,13 @@
+//! # skypol-sim: scenarios, datasets and paper reproductions
+//!
+//! The only library crate that knows about files: it owns the serializable scenario types
+//! (`skies/*.toml`), validates them into the physics types of `skypol-sky` and `skypol-sensor`,
+//! runs samples in parallel (rayon, one ChaCha8 stream per sample derived from the master seed and
+//! the sample index, so output bytes do not depend on the thread count), and writes datasets
+//! (CSV + JSON manifest) atomically (temporary name, then rename).
+#![deny(missing_docs)]
+
+pub mod error;
+pub mod io;
+
+pub use error::InputError;

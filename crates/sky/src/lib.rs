@@ -1,0 +1,2 @@
+//! skypol-sky (placeholder; see ARCHITECTURE.md).
+#![deny(missing_docs)]

@@ -1,0 +1,2 @@
+//! skypol-solver (placeholder; see ARCHITECTURE.md).
+#![deny(missing_docs)]
