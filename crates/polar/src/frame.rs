@@ -18,11 +18,8 @@ pub fn dir_from_zenith_azimuth(zenith_rad: f64, azimuth_rad: f64) -> DVec3 {
 pub fn zenith_azimuth_of(dir: DVec3) -> (f64, f64) {
     let d = dir.normalize();
     let zenith_rad = d.z.clamp(-1.0, 1.0).acos();
-    let azimuth_rad = if d.x == 0.0 && d.y == 0.0 {
-        0.0
-    } else {
-        d.x.atan2(d.y).rem_euclid(std::f64::consts::TAU)
-    };
+    let azimuth_rad =
+        if d.x == 0.0 && d.y == 0.0 { 0.0 } else { d.x.atan2(d.y).rem_euclid(std::f64::consts::TAU) };
     (zenith_rad, azimuth_rad)
 }
 

@@ -47,10 +47,9 @@ impl std::fmt::Display for BandsError {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         match self {
             Self::Empty => write!(f, "the band list is empty (at least one wavelength is needed)"),
-            Self::LengthMismatch { wavelengths, weights } => write!(
-                f,
-                "{wavelengths} wavelengths but {weights} weights (they must be the same length)"
-            ),
+            Self::LengthMismatch { wavelengths, weights } => {
+                write!(f, "{wavelengths} wavelengths but {weights} weights (they must be the same length)")
+            }
             Self::BadWavelength { index, value_nm } => write!(
                 f,
                 "wavelength {index} = {value_nm} nm: wavelengths must be finite, positive and strictly increasing"

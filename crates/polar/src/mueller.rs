@@ -27,12 +27,7 @@ pub fn diattenuator(t_max: f64, t_min: f64) -> DMat4 {
     let a = 0.5 * (t_max + t_min);
     let b = 0.5 * (t_max - t_min);
     let c = (t_max * t_min).sqrt();
-    from_rows([
-        [a, b, 0.0, 0.0],
-        [b, a, 0.0, 0.0],
-        [0.0, 0.0, c, 0.0],
-        [0.0, 0.0, 0.0, c],
-    ])
+    from_rows([[a, b, 0.0, 0.0], [b, a, 0.0, 0.0], [0.0, 0.0, c, 0.0], [0.0, 0.0, 0.0, c]])
 }
 
 /// Ideal linear polarizer along the frame's x axis.
@@ -47,12 +42,7 @@ pub fn linear_polarizer() -> DMat4 {
 /// `theta_rad` (from x toward y): an AoP `chi` becomes `chi - theta`.
 pub fn rotator(theta_rad: f64) -> DMat4 {
     let (s, c) = (2.0 * theta_rad).sin_cos();
-    from_rows([
-        [1.0, 0.0, 0.0, 0.0],
-        [0.0, c, s, 0.0],
-        [0.0, -s, c, 0.0],
-        [0.0, 0.0, 0.0, 1.0],
-    ])
+    from_rows([[1.0, 0.0, 0.0, 0.0], [0.0, c, s, 0.0], [0.0, -s, c, 0.0], [0.0, 0.0, 0.0, 1.0]])
 }
 
 /// The element `m` rotated by `theta_rad` about the propagation axis: `R(theta)^T M R(theta)`

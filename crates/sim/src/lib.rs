@@ -7,7 +7,11 @@
 //! (CSV + JSON manifest) atomically (temporary name, then rename).
 #![deny(missing_docs)]
 
+pub mod dataset;
 pub mod error;
 pub mod io;
+pub mod reproduce;
+pub mod scenario;
 
 pub use error::InputError;
+pub use scenario::Scenario;

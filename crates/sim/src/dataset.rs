@@ -1,0 +1,1 @@
+//! Dataset writer: `samples.csv` (one row per sample) and `manifest.json`.

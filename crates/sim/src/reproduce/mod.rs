@@ -1,0 +1,1 @@
+//! Reproductions of the tables and figures of Xian et al. (2014), Sensors 14(9):17068.
