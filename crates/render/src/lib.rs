@@ -1,2 +1,4 @@
 //! skypol-render (placeholder; see ARCHITECTURE.md).
 #![deny(missing_docs)]
+
+pub mod plot;

@@ -7,11 +7,15 @@
 //! (CSV + JSON manifest) atomically (temporary name, then rename).
 #![deny(missing_docs)]
 
+pub mod calibfile;
 pub mod dataset;
 pub mod error;
 pub mod io;
+pub mod protocol;
 pub mod reproduce;
+pub mod samples;
 pub mod scenario;
+pub mod simulate;
 
 pub use error::InputError;
 pub use scenario::Scenario;

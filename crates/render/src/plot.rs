@@ -1,0 +1,1 @@
+//! Line plots to PNG (plotters, bitmap backend, the committed DejaVu Sans font).

@@ -1,0 +1,1 @@
+//! Calibration protocols (turntable steps under the LCD source or the sky).
