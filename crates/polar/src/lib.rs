@@ -33,6 +33,7 @@
 #![deny(missing_docs)]
 
 pub mod angle;
+pub mod attitude;
 pub mod frame;
 pub mod light;
 pub mod mueller;
