@@ -10,6 +10,7 @@
 pub mod calibfile;
 pub mod dataset;
 pub mod error;
+pub mod heading;
 pub mod io;
 pub mod protocol;
 pub mod reproduce;

@@ -1,0 +1,259 @@
+//! Heading from the measured angle of polarization, the sun position and the IMU's pitch and roll.
+//!
+//! Model: single scattering puts the e-vector of the light seen along the boresight `b` parallel
+//! to `s x b` (`s` the unit vector toward the sun, world frame; PHYSICS.md sec. 1). For a candidate
+//! heading psi the attitude is `q(psi, pitch, roll)` (`skypol_polar::attitude`), the boresight is
+//! `b = q z_body`, and the model angle of polarization is the angle of `q^-1 (s x b)` in the body xy
+//! plane, from body x toward body y (docs/CONVENTIONS.md). The heading is the psi for which the
+//! model angle equals the measured one, modulo 180 deg.
+//!
+//! * Level sensor, closed form: the zenith e-vector is horizontal at azimuth `A_sun + 90 deg`, a
+//!   body axis at angle phi points at azimuth `psi - phi`, so `psi = phi + A_sun + 90 deg (mod 180)`.
+//! * Tilted sensor: every root of `wrap(phi_model(psi) - phi_meas)` over `[0, 360)` deg, by a
+//!   scan for sign changes and bisection (the tilt is handled exactly, not by the level shortcut;
+//!   with the sun near the boresight there can be more than two roots).
+//! * The 180-deg ambiguity (psi and psi + 180 deg give the same axis when level) is resolved with a
+//!   prior heading (the previous estimate or a coarse compass); without one, or when both
+//!   candidates are nearly equally far from the prior, the estimate is flagged ambiguous.
+
+use glam::DVec3;
+use skypol_polar::attitude::from_heading_pitch_roll;
+use skypol_polar::wrap_signed_quarter_turn_rad;
+use std::f64::consts::{FRAC_PI_2, PI, TAU};
+
+/// Why no heading could be computed.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum HeadingError {
+    /// The sun is (nearly) along the boresight: the e-vector `s x b` is undefined there.
+    #[error("the sun is within {angle_deg:.3} deg of the boresight: the angle of polarization is undefined")]
+    SunAtBoresight {
+        /// Angle between sun and boresight, degrees.
+        angle_deg: f64,
+    },
+    /// An input was not finite.
+    #[error("non-finite input to the heading estimate ({what})")]
+    NonFinite {
+        /// Which input.
+        what: &'static str,
+    },
+    /// No heading reproduces the measured angle (inconsistent tilt and sun).
+    #[error("no heading reproduces the measured angle (residual at heading 0: {residual_deg:.3e} deg)")]
+    NoConvergence {
+        /// Final residual, degrees.
+        residual_deg: f64,
+    },
+}
+
+/// A heading estimate with its 180-deg alternative.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct HeadingEstimate {
+    /// Chosen heading, radians in `[0, 2 pi)` (azimuth of body x, clockwise from north).
+    pub heading_rad: f64,
+    /// The other solution (about 180 deg away), radians in `[0, 2 pi)`.
+    pub alternative_rad: f64,
+    /// True when the prior could not decide (no prior, or the two nearest solutions within
+    /// [`AMBIGUITY_MARGIN_RAD`] of equally far from it).
+    pub ambiguous: bool,
+}
+
+/// Two candidates whose distances to the prior differ by less than this are ambiguous (30 deg).
+pub const AMBIGUITY_MARGIN_RAD: f64 = PI / 6.0;
+
+/// Below this sun-boresight angle the e-vector is treated as undefined (0.1 deg).
+const MIN_SUN_BORESIGHT_RAD: f64 = 0.1 * PI / 180.0;
+
+/// Model angle of polarization (body frame, radians, wrapped to `[0, pi)` as an axis) seen along
+/// the boresight `boresight_body` for a sensor at heading/pitch/roll with the sun along `sun_world`.
+/// Returns `None` when the sun is along the boresight.
+pub fn model_phi_rad(
+    sun_world: DVec3,
+    heading_rad: f64,
+    pitch_rad: f64,
+    roll_rad: f64,
+    boresight_body: DVec3,
+) -> Option<f64> {
+    let q = from_heading_pitch_roll(heading_rad, pitch_rad, roll_rad);
+    let b = q * boresight_body;
+    let e_world = sun_world.cross(b);
+    if e_world.length() < MIN_SUN_BORESIGHT_RAD.sin() {
+        return None;
+    }
+    let e_body = q.inverse() * e_world;
+    Some(skypol_polar::wrap_half_turn_rad(e_body.y.atan2(e_body.x)))
+}
+
+/// Estimates the heading (see the module docs). `phi_meas_rad`: measured angle of polarization,
+/// body frame; `sun_world`: unit vector toward the sun (ENU); `pitch_rad`, `roll_rad`: from the IMU;
+/// `prior_heading_rad`: previous heading or a coarse compass, if any.
+pub fn estimate_heading(
+    phi_meas_rad: f64,
+    sun_world: DVec3,
+    pitch_rad: f64,
+    roll_rad: f64,
+    boresight_body: DVec3,
+    prior_heading_rad: Option<f64>,
+) -> Result<HeadingEstimate, HeadingError> {
+    if !phi_meas_rad.is_finite() {
+        return Err(HeadingError::NonFinite { what: "phi" });
+    }
+    if !(sun_world.is_finite() && pitch_rad.is_finite() && roll_rad.is_finite()) {
+        return Err(HeadingError::NonFinite { what: "sun or attitude" });
+    }
+    let sun = sun_world.normalize();
+    let roots = if pitch_rad == 0.0 && roll_rad == 0.0 && boresight_body == DVec3::Z {
+        // Level: the closed form of the module docs.
+        let psi = (phi_meas_rad + sun.x.atan2(sun.y) + FRAC_PI_2).rem_euclid(TAU);
+        model_phi_rad(sun, psi, 0.0, 0.0, boresight_body)
+            .ok_or(HeadingError::SunAtBoresight { angle_deg: sun.z.clamp(-1.0, 1.0).acos().to_degrees() })?;
+        vec![psi, (psi + PI).rem_euclid(TAU)]
+    } else {
+        all_roots(phi_meas_rad, sun, pitch_rad, roll_rad, boresight_body)?
+    };
+    let dist = |a: f64, b: f64| ((a - b + PI).rem_euclid(TAU) - PI).abs();
+    let mut by_prior = roots.clone();
+    let (chosen, other, ambiguous) = match prior_heading_rad {
+        Some(p) if p.is_finite() => {
+            by_prior.sort_by(|a, b| dist(*a, p).total_cmp(&dist(*b, p)));
+            let other = by_prior.get(1).copied().unwrap_or((by_prior[0] + PI).rem_euclid(TAU));
+            let ambiguous =
+                by_prior.len() > 1 && (dist(by_prior[1], p) - dist(by_prior[0], p)) < AMBIGUITY_MARGIN_RAD;
+            (by_prior[0], other, ambiguous)
+        }
+        _ => (roots[0], roots.get(1).copied().unwrap_or((roots[0] + PI).rem_euclid(TAU)), true),
+    };
+    Ok(HeadingEstimate { heading_rad: chosen, alternative_rad: other, ambiguous })
+}
+
+/// Number of headings scanned for sign changes of the residual when tilted (4 deg apart).
+const SCAN_STEPS: usize = 90;
+
+/// All headings in `[0, 2 pi)` where the model angle equals the measured one (tilted case): a scan
+/// for sign changes of `wrap(phi_model(psi) - phi_meas)` (skipping the +-90 deg wrap jumps),
+/// each bracket refined by bisection to 1e-13 rad.
+fn all_roots(
+    phi_meas_rad: f64,
+    sun: DVec3,
+    pitch_rad: f64,
+    roll_rad: f64,
+    boresight_body: DVec3,
+) -> Result<Vec<f64>, HeadingError> {
+    let residual = |psi: f64| -> Result<f64, HeadingError> {
+        model_phi_rad(sun, psi, pitch_rad, roll_rad, boresight_body)
+            .map(|m| wrap_signed_quarter_turn_rad(m - phi_meas_rad))
+            .ok_or_else(|| {
+                let b = from_heading_pitch_roll(psi, pitch_rad, roll_rad) * boresight_body;
+                HeadingError::SunAtBoresight { angle_deg: sun.dot(b).clamp(-1.0, 1.0).acos().to_degrees() }
+            })
+    };
+    let step = TAU / SCAN_STEPS as f64;
+    let mut roots = Vec::with_capacity(2);
+    let mut a = 0.0;
+    let mut ra = residual(a)?;
+    for k in 1..=SCAN_STEPS {
+        let b = k as f64 * step;
+        let rb = residual(b)?;
+        if ra == 0.0 {
+            roots.push(a);
+        } else if ra.signum() != rb.signum() && (ra - rb).abs() < FRAC_PI_2 {
+            let (mut lo, mut hi, mut rlo) = (a, b, ra);
+            while hi - lo > 1e-13 {
+                let mid = 0.5 * (lo + hi);
+                let rm = residual(mid)?;
+                if rm.signum() == rlo.signum() {
+                    lo = mid;
+                    rlo = rm;
+                } else {
+                    hi = mid;
+                }
+            }
+            roots.push((0.5 * (lo + hi)).rem_euclid(TAU));
+        }
+        a = b;
+        ra = rb;
+    }
+    // A root at 0 deg is also found at 360 deg.
+    if roots.len() > 1 {
+        let (first, last) = (roots[0], roots[roots.len() - 1]);
+        if (TAU - last + first).abs() < 1e-9 {
+            roots.pop();
+        }
+    }
+    if roots.is_empty() {
+        let r = residual(0.0)?;
+        return Err(HeadingError::NoConvergence { residual_deg: r.to_degrees() });
+    }
+    Ok(roots)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use proptest::prelude::*;
+    use skypol_polar::dir_from_zenith_azimuth;
+
+    fn dist_deg(a: f64, b: f64) -> f64 {
+        ((a - b + PI).rem_euclid(TAU) - PI).abs().to_degrees()
+    }
+
+    /// Sun in the east, level sensor heading north: the zenith e-vector is north-south, i.e. along
+    /// body x, so phi = 0; heading east, it is across body x: phi = 90 deg.
+    #[test]
+    fn level_closed_form_by_hand() {
+        let sun = dir_from_zenith_azimuth(60f64.to_radians(), 90f64.to_radians());
+        let phi = model_phi_rad(sun, 0.0, 0.0, 0.0, DVec3::Z).unwrap();
+        assert!(phi.min(PI - phi) < 1e-12, "phi = {phi}");
+        let phi = model_phi_rad(sun, FRAC_PI_2, 0.0, 0.0, DVec3::Z).unwrap();
+        assert!((phi - FRAC_PI_2).abs() < 1e-12, "phi = {phi}");
+        let est = estimate_heading(0.0, sun, 0.0, 0.0, DVec3::Z, Some(0.1)).unwrap();
+        assert!(dist_deg(est.heading_rad, 0.0) < 1e-9);
+        assert!(dist_deg(est.alternative_rad, PI) < 1e-9);
+        assert!(!est.ambiguous);
+    }
+
+    #[test]
+    fn sun_at_boresight_is_an_error() {
+        let err = estimate_heading(0.3, DVec3::Z, 0.0, 0.0, DVec3::Z, None).unwrap_err();
+        assert!(matches!(err, HeadingError::SunAtBoresight { .. }));
+    }
+
+    #[test]
+    fn no_prior_is_ambiguous() {
+        let sun = dir_from_zenith_azimuth(0.8, 2.0);
+        assert!(estimate_heading(0.3, sun, 0.0, 0.0, DVec3::Z, None).unwrap().ambiguous);
+    }
+
+    proptest! {
+        /// Round trip through the model with tilt (a perfect IMU): the true heading is always one
+        /// of the solutions, and with a prior within 15 deg it is the one chosen, to 1e-6 deg,
+        /// unless the estimate says it is ambiguous. (With the sun near the boresight of a tilted
+        /// sensor the two solutions can be far less than 180 deg apart: 44 deg at 15 deg from the
+        /// sun with 14 deg of tilt.)
+        #[test]
+        fn tilted_round_trip(
+            heading in 0.0f64..6.28, pitch in -0.35f64..0.35, roll in -0.35f64..0.35,
+            sun_zen in 0.05f64..1.55, sun_az in 0.0f64..6.28, prior_off in -0.26f64..0.26,
+        ) {
+            let sun = dir_from_zenith_azimuth(sun_zen, sun_az);
+            let b = from_heading_pitch_roll(heading, pitch, roll) * DVec3::Z;
+            prop_assume!(sun.dot(b).acos() > 0.2);
+            let phi = model_phi_rad(sun, heading, pitch, roll, DVec3::Z).unwrap();
+            let roots = all_roots(phi, sun, pitch, roll, DVec3::Z).unwrap();
+            prop_assert!(roots.iter().any(|r| dist_deg(*r, heading) < 1e-6), "{roots:?} vs {heading}");
+            let est = estimate_heading(phi, sun, pitch, roll, DVec3::Z, Some(heading + prior_off)).unwrap();
+            prop_assert!(est.ambiguous || dist_deg(est.heading_rad, heading) < 1e-6,
+                "{} vs {}", est.heading_rad, heading);
+        }
+
+        /// Level sensor: the closed form recovers the heading to 1e-9 deg for every sun above the
+        /// horizon with a prior within 80 deg, and the alternative is exactly 180 deg away.
+        #[test]
+        fn level_round_trip(heading in 0.0f64..6.28, sun_zen in 0.01f64..1.57, sun_az in 0.0f64..6.28,
+                            prior_off in -1.4f64..1.4) {
+            let sun = dir_from_zenith_azimuth(sun_zen, sun_az);
+            let phi = model_phi_rad(sun, heading, 0.0, 0.0, DVec3::Z).unwrap();
+            let est = estimate_heading(phi, sun, 0.0, 0.0, DVec3::Z, Some(heading + prior_off)).unwrap();
+            prop_assert!(dist_deg(est.heading_rad, heading) < 1e-9);
+            prop_assert!((dist_deg(est.alternative_rad, heading) - 180.0).abs() < 1e-9);
+        }
+    }
+}
