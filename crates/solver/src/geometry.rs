@@ -1,0 +1,134 @@
+//! Precomputed unit geometry, input validation, the linear rows of eq. (4)-(5) and 2 x 2 algebra.
+//!
+//! Derivation of the rows (the seed text of eq. 5 is garbled; this is re-derived from eq. 2):
+//! with `R_i = 10^(2 V_i)`, eq. (2) reads `R_i (1 + d cos(2phi - 2a_i2)) = 1 + d cos(2phi - 2a_i1)`.
+//! Expanding `cos(2phi - 2a) = cos 2phi cos 2a + sin 2phi sin 2a` and collecting the unknowns
+//! `r = (d cos 2phi, d sin 2phi)`:
+//!
+//! `a_i1 r_1 + a_i2 r_2 = y_i`, `a_i1 = R_i cos 2a_i2 - cos 2a_i1`, `a_i2 = R_i sin 2a_i2 - sin 2a_i1`,
+//! `y_i = 1 - R_i`.
+//!
+//! Signs relative to the seed text: its eq. (5) is flattened by the text extraction, with the three
+//! minus signs detached at the end (`= - = - = -`) and the exponents `2V_i` on separate lines, so
+//! the sign placement has to be reconstructed. The derivation above fixes it: the `R_i` factor sits
+//! on the alpha_i2 (denominator) terms, `- cos 2a_i1` / `- sin 2a_i1` on the numerator terms, and
+//! `y_i = 1 - R_i` (not `R_i - 1`). Read that way the seed agrees with the derivation; the other
+//! placements (R on alpha_i1, or y = R - 1) mirror phi or move it by 90 deg, which the error-free
+//! tests in `tests` of `ls.rs` would catch. Likewise the seed's eq. (12) lost its tildes: it is
+//! `V_true = V_meas - b`, `alpha_true = alpha_nominal - eps` (measured = true + error, eq. 17).
+
+use std::f64::consts::LN_10;
+
+use crate::model::PolOpUnit;
+use crate::solution::SolveError;
+
+/// `2 ln 10`: `R = 10^(2V) = exp(2 ln10 V)`.
+pub(crate) const TWO_LN10: f64 = 2.0 * LN_10;
+
+/// cos/sin of the doubled installation angles of one unit.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Trig {
+    pub c1: f64,
+    pub s1: f64,
+    pub c2: f64,
+    pub s2: f64,
+}
+
+impl Trig {
+    pub fn of(u: &PolOpUnit) -> Self {
+        let (s1, c1) = (2.0 * u.alpha1_rad).sin_cos();
+        let (s2, c2) = (2.0 * u.alpha2_rad).sin_cos();
+        Self { c1, s1, c2, s2 }
+    }
+
+    /// The row `(a_1, a_2, y)` of eq. (4) for the ratio `r = 10^(2V)`.
+    #[inline(always)]
+    pub fn row(&self, ratio: f64) -> (f64, f64, f64) {
+        (ratio * self.c2 - self.c1, ratio * self.s2 - self.s1, 1.0 - ratio)
+    }
+
+    /// First-order voltage residual `V - V_model(r)` of this unit given `ratio = 10^(2V)` and
+    /// the solution vector `(r1, r2)`: the row residual `g = a.r - y = R (1 + d c2') - (1 + d c1')`
+    /// divided by `dg/dV = 2 ln10 R (1 + d c2')` (c2' = cos(2phi - 2a_2)).
+    #[inline(always)]
+    pub fn voltage_residual(&self, ratio: f64, r1: f64, r2: f64) -> f64 {
+        let (a1, a2, y) = self.row(ratio);
+        let g = a1 * r1 + a2 * r2 - y;
+        let den = TWO_LN10 * ratio * (1.0 + r1 * self.c2 + r2 * self.s2);
+        g / den.max(1e-300)
+    }
+
+    /// The d -> 0 limit of the row (R = 1): `(cos 2a_2 - cos 2a_1, sin 2a_2 - sin 2a_1)`; the
+    /// sensitivity direction of the unit (zero when its polarizers are parallel).
+    pub fn geometric_row(&self) -> (f64, f64) {
+        (self.c2 - self.c1, self.s2 - self.s1)
+    }
+}
+
+/// Validates the unit list (count, finiteness, geometry) and returns the trig tables.
+pub(crate) fn validate_units(units: &[PolOpUnit]) -> Result<Vec<Trig>, SolveError> {
+    if units.len() < 2 {
+        return Err(SolveError::TooFewUnits(units.len()));
+    }
+    for (i, u) in units.iter().enumerate() {
+        if !(u.alpha1_rad.is_finite() && u.alpha2_rad.is_finite()) {
+            return Err(SolveError::NonFiniteAngle { index: i });
+        }
+    }
+    let trig: Vec<Trig> = units.iter().map(Trig::of).collect();
+    let (mut s11, mut s12, mut s22) = (0.0, 0.0, 0.0);
+    for t in &trig {
+        let (g1, g2) = t.geometric_row();
+        s11 += g1 * g1;
+        s12 += g1 * g2;
+        s22 += g2 * g2;
+    }
+    let c = cond_from_normal(s11, s12, s22);
+    if c.is_nan() || c >= 1e8 {
+        return Err(SolveError::DegenerateGeometry(format!(
+            "the {} units are all parallel (or carry no signal): condition number {c:.3e} of the \
+             geometry matrix; at least two units must have non-parallel sensitivity directions \
+             (alpha_i1 + alpha_i2 differing modulo 180 deg, alpha_i1 != alpha_i2)",
+            units.len()
+        )));
+    }
+    Ok(trig)
+}
+
+/// Checks that a pair of units can determine phi on its own.
+pub(crate) fn pair_is_degenerate(a: &Trig, b: &Trig) -> bool {
+    let (a1, a2) = a.geometric_row();
+    let (b1, b2) = b.geometric_row();
+    let det = a1 * b2 - a2 * b1;
+    det.abs() <= 1e-6 * (a1.hypot(a2) * b1.hypot(b2)) || (a1 == 0.0 && a2 == 0.0) || (b1 == 0.0 && b2 == 0.0)
+}
+
+/// Validates voltage count and finiteness.
+pub(crate) fn validate_voltages(voltages_v: &[f64], n_units: usize) -> Result<(), SolveError> {
+    if voltages_v.len() != n_units {
+        return Err(SolveError::LengthMismatch { voltages: voltages_v.len(), units: n_units });
+    }
+    for (i, v) in voltages_v.iter().enumerate() {
+        if !v.is_finite() {
+            return Err(SolveError::NonFiniteVoltage { index: i, value: *v });
+        }
+    }
+    Ok(())
+}
+
+/// 2-norm condition number of a matrix `A` from its normal matrix `A^T A = [[s11, s12], [s12, s22]]`:
+/// `sqrt(lambda_max / lambda_min)`, lambda_min computed as det / lambda_max (no cancellation).
+#[inline(always)]
+pub(crate) fn cond_from_normal(s11: f64, s12: f64, s22: f64) -> f64 {
+    let m = 0.5 * (s11 + s22);
+    let h = 0.5 * (s11 - s22);
+    let lmax = m + (h * h + s12 * s12).sqrt();
+    let det = s11 * s22 - s12 * s12;
+    let lmin = det / lmax;
+    if lmin > 0.0 { (lmax / lmin).sqrt() } else { f64::INFINITY }
+}
+
+/// 2-norm condition number of a 2 x 2 matrix `[[a, b], [c, d]]`.
+pub(crate) fn cond_2x2(a: f64, b: f64, c: f64, d: f64) -> f64 {
+    cond_from_normal(a * a + c * c, a * b + c * d, b * b + d * d)
+}

@@ -1,0 +1,233 @@
+//! Least squares over all N units (paper eq. 4-10) and the weighted variant (beyond the paper).
+//!
+//! LS: stack the rows of eq. (4) (see `geometry.rs` for their derivation) into `A r = Y` (eq. 6-7)
+//! and solve `r = (A^T A)^-1 A^T Y` (eq. 8) with the closed form of the 2 x 2 normal equations;
+//! `phi = atan2(r_2, r_1) / 2` (eq. 9), `d = |r|` (eq. 10). The normal equations square the
+//! condition number of A; for the well-spread units of a POL-OP sensor cond(A) is 1.5-5, so this
+//! costs nothing measurable, and every solution carries cond(A) and is flagged above
+//! [`crate::COND_LIMIT`].
+//!
+//! WLS (derivation): the voltages carry the noise (sigma_i per unit), not the rows. The row
+//! residual `g_i = a_i.r - y_i = R_i (1 + d cos(2phi - 2a_i2)) - (1 + d cos(2phi - 2a_i1))` has
+//! `dg_i/dV_i = 2 ln10 R_i (1 + d cos(2phi - 2a_i2))`, so a voltage error delta V_i moves row i by
+//! `s_i delta V_i` with `s_i = 2 ln10 R_i (1 + d cos(2phi - 2a_i2))` (= `2 ln10 (1 + d cos(2phi - 2a_i1))`
+//! at the exact solution). The maximum-likelihood (Gauss-Markov) weights are `w_i = 1 / (s_i sigma_i)^2`:
+//! minimising `sum w_i g_i^2` is minimising the first-order voltage residuals in units of each
+//! channel's sigma. Plain LS implicitly weights unit i by `s_i^2`, i.e. by `(1 + d cos(2phi - 2a_i1))^2`:
+//! it over-weights a unit sitting near its *positive* extreme (R_i large), where its output is
+//! least sensitive to phi, by up to `((1 + d)/(1 - d))^2` (9 at d = 0.5, 361 at d = 0.9) relative to
+//! the same unit near its negative extreme. WLS removes that imbalance and down-weights noisy
+//! channels (larger sigma_i). The weights depend on the solution, so WLS starts from the LS
+//! solution and re-weights [`WLS_ITERATIONS`] times (each pass is one closed-form 2 x 2 solve; the
+//! fixed point is reached to ~1e-12 rad after two passes for noise-level residuals).
+
+use std::f64::consts::PI;
+
+use crate::geometry::{TWO_LN10, Trig, cond_from_normal, validate_units, validate_voltages};
+use crate::model::PolOpUnit;
+use crate::solution::{COND_LIMIT, MIN_DEGREE, Solution, SolveError, SolveFlags};
+
+/// Number of re-weighting passes of [`solve_wls`].
+pub const WLS_ITERATIONS: usize = 3;
+
+/// Units up to this count are solved with the ratios kept on the stack.
+const STACK_UNITS: usize = 32;
+
+/// Angle in [0, pi) from r (eq. 9), folding -0 to +0.
+#[inline(always)]
+pub(crate) fn phi_from_r(r1: f64, r2: f64) -> f64 {
+    let phi = 0.5 * r2.atan2(r1);
+    let p = if phi < 0.0 { phi + PI } else { phi };
+    // A tiny negative angle plus pi rounds to pi itself: fold it to 0.
+    (if p >= PI { 0.0 } else { p }) + 0.0
+}
+
+/// Flags common to every method, from d and the condition number.
+#[inline(always)]
+pub(crate) fn degree_flags(d: f64, condition: f64) -> SolveFlags {
+    let mut f = 0u8;
+    if condition > COND_LIMIT {
+        f |= SolveFlags::ILL_CONDITIONED.0;
+    }
+    if d < MIN_DEGREE {
+        f |= SolveFlags::LOW_DEGREE.0;
+    }
+    if d > 1.0 {
+        f |= SolveFlags::DEGREE_ABOVE_ONE.0;
+    }
+    SolveFlags(f)
+}
+
+/// RMS of the first-order voltage residuals over all units, volts.
+#[inline(always)]
+pub(crate) fn rms_voltage_residual(trig: &[Trig], ratios: &[f64], r1: f64, r2: f64) -> f64 {
+    let mut acc = 0.0;
+    for (t, &q) in trig.iter().zip(ratios) {
+        let e = t.voltage_residual(q, r1, r2);
+        acc += e * e;
+    }
+    (acc / trig.len() as f64).sqrt()
+}
+
+/// The (weighted) LS core: rows from precomputed trig and ratios `R_i = 10^(2 V_i)`, optional
+/// row weights.
+#[inline(always)]
+pub(crate) fn ls_core(trig: &[Trig], ratios: &[f64], weights: Option<&[f64]>) -> Solution {
+    let (mut s11, mut s12, mut s22, mut b1, mut b2) = (0.0, 0.0, 0.0, 0.0, 0.0);
+    for (k, (t, &q)) in trig.iter().zip(ratios).enumerate() {
+        let (a1, a2, y) = t.row(q);
+        let w = match weights {
+            Some(w) => w[k],
+            None => 1.0,
+        };
+        let (wa1, wa2) = (w * a1, w * a2);
+        s11 += wa1 * a1;
+        s12 += wa1 * a2;
+        s22 += wa2 * a2;
+        b1 += wa1 * y;
+        b2 += wa2 * y;
+    }
+    let det = s11 * s22 - s12 * s12;
+    let r1 = (s22 * b1 - s12 * b2) / det;
+    let r2 = (s11 * b2 - s12 * b1) / det;
+    let condition = cond_from_normal(s11, s12, s22);
+    if !(det > 0.0 && r1.is_finite() && r2.is_finite()) {
+        let mut s = Solution::invalid(SolveFlags::SINGULAR);
+        s.condition = condition;
+        return s;
+    }
+    let d = (r1 * r1 + r2 * r2).sqrt();
+    Solution {
+        phi_rad: phi_from_r(r1, r2),
+        d,
+        residual: rms_voltage_residual(trig, ratios, r1, r2),
+        condition,
+        flags: degree_flags(d, condition),
+    }
+}
+
+/// `R = 10^(2V)`.
+#[inline(always)]
+pub(crate) fn ratio(v: f64) -> f64 {
+    (TWO_LN10 * v).exp()
+}
+
+/// Least-squares solution over all units (paper eq. 4-10). `voltages_v` are bias-corrected
+/// (`V_meas - b`), one per unit; `units` are the installation angles the solver assumes.
+pub fn solve_ls(voltages_v: &[f64], units: &[PolOpUnit]) -> Result<Solution, SolveError> {
+    LsSolver::new(units)?.solve(voltages_v)
+}
+
+/// Weighted least squares with per-unit voltage noise `sigmas_v` (volts; `None` = equal noise on
+/// every channel). See the module documentation for the weights.
+pub fn solve_wls(
+    voltages_v: &[f64],
+    units: &[PolOpUnit],
+    sigmas_v: Option<&[f64]>,
+) -> Result<Solution, SolveError> {
+    let trig = validate_units(units)?;
+    validate_voltages(voltages_v, units.len())?;
+    if let Some(s) = sigmas_v {
+        if s.len() != units.len() {
+            return Err(SolveError::LengthMismatch { voltages: s.len(), units: units.len() });
+        }
+        for (i, &x) in s.iter().enumerate() {
+            if !(x.is_finite() && x > 0.0) {
+                return Err(SolveError::BadSigma { index: i, value: x });
+            }
+        }
+    }
+    let ratios: Vec<f64> = voltages_v.iter().map(|&v| ratio(v)).collect();
+    let mut sol = ls_core(&trig, &ratios, None);
+    let mut weights = vec![1.0; units.len()];
+    for _ in 0..WLS_ITERATIONS {
+        if sol.flags.contains(SolveFlags::SINGULAR) {
+            break;
+        }
+        let (r1, r2) = (sol.d * (2.0 * sol.phi_rad).cos(), sol.d * (2.0 * sol.phi_rad).sin());
+        for (k, (t, &q)) in trig.iter().zip(&ratios).enumerate() {
+            let s = TWO_LN10 * q * (1.0 + r1 * t.c2 + r2 * t.s2);
+            let sigma = sigmas_v.map_or(1.0, |s| s[k]);
+            let scale = (s.abs() * sigma).max(1e-12);
+            weights[k] = 1.0 / (scale * scale);
+        }
+        let next = ls_core(&trig, &ratios, Some(&weights));
+        if next.flags.contains(SolveFlags::SINGULAR) {
+            break;
+        }
+        sol = next;
+    }
+    Ok(sol)
+}
+
+/// A least-squares solver for a fixed set of units: validates the geometry once and precomputes
+/// the trigonometry, then solves samples without allocating ([`LsSolver::solve_batch`]).
+#[derive(Clone, Debug)]
+pub struct LsSolver {
+    trig: Vec<Trig>,
+}
+
+impl LsSolver {
+    /// Validates `units` (at least two, finite, not all parallel).
+    pub fn new(units: &[PolOpUnit]) -> Result<Self, SolveError> {
+        Ok(Self { trig: validate_units(units)? })
+    }
+
+    /// Number of units (voltages per sample).
+    pub fn n_units(&self) -> usize {
+        self.trig.len()
+    }
+
+    /// Solves one sample (bias-corrected voltages, one per unit).
+    pub fn solve(&self, voltages_v: &[f64]) -> Result<Solution, SolveError> {
+        validate_voltages(voltages_v, self.trig.len())?;
+        Ok(self.solve_unchecked(voltages_v))
+    }
+
+    /// Solves one sample whose length has been checked; non-finite voltages give a
+    /// [`SolveFlags::NONFINITE_INPUT`] solution.
+    #[inline(always)]
+    fn solve_unchecked(&self, v: &[f64]) -> Solution {
+        let n = self.trig.len();
+        if n == 3 {
+            let t: &[Trig; 3] = match self.trig.as_slice().try_into() {
+                Ok(t) => t,
+                Err(_) => unreachable!("n == 3"),
+            };
+            let q = [ratio(v[0]), ratio(v[1]), ratio(v[2])];
+            return finish(ls_core(t, &q, None), v);
+        }
+        if n <= STACK_UNITS {
+            let mut q = [0.0; STACK_UNITS];
+            for (qi, &vi) in q.iter_mut().zip(v) {
+                *qi = ratio(vi);
+            }
+            return finish(ls_core(&self.trig, &q[..n], None), v);
+        }
+        let q: Vec<f64> = v.iter().map(|&x| ratio(x)).collect();
+        finish(ls_core(&self.trig, &q, None), v)
+    }
+
+    /// Solves `out.len()` samples stored row-major in `voltages_v` (`n_units` bias-corrected
+    /// voltages per sample), without allocation (for N <= 32 units). A sample with a NaN or
+    /// infinite voltage gets a NaN solution flagged [`SolveFlags::NONFINITE_INPUT`]; the call only
+    /// fails when the lengths do not match.
+    pub fn solve_batch(&self, voltages_v: &[f64], out: &mut [Solution]) -> Result<(), SolveError> {
+        let n = self.trig.len();
+        if voltages_v.len() != out.len() * n {
+            return Err(SolveError::LengthMismatch { voltages: voltages_v.len(), units: out.len() * n });
+        }
+        for (v, o) in voltages_v.chunks_exact(n).zip(out.iter_mut()) {
+            *o = self.solve_unchecked(v);
+        }
+        Ok(())
+    }
+}
+
+/// Marks a solution whose input was not finite (checked only off the fast path: a NaN or
+/// infinite voltage either makes the solution non-finite or, for -inf, gives R = 0).
+#[inline(always)]
+fn finish(sol: Solution, v: &[f64]) -> Solution {
+    let sum: f64 = v.iter().sum();
+    if sum.is_finite() { sol } else { Solution::invalid(SolveFlags::NONFINITE_INPUT) }
+}
