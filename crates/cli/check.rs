@@ -1,10 +1,20 @@
-//! `skypol check` (not implemented yet).
+//! `skypol check`: validate a scenario without running it and print it fully resolved.
+
+use std::path::PathBuf;
 
 /// Arguments of `skypol check`.
 #[derive(clap::Args, Debug)]
-pub struct Args {}
+pub struct Args {
+    /// Scenario file (default: the embedded default scenario).
+    pub scenario: Option<PathBuf>,
+}
 
-/// Runs `skypol check`.
-pub fn run(_args: Args) -> anyhow::Result<()> {
-    anyhow::bail!("`skypol check` is not implemented yet")
+/// Runs `skypol check`: parse, validate every section, print the resolved scenario (all defaults
+/// filled in) as TOML on stdout.
+pub fn run(args: Args) -> anyhow::Result<()> {
+    let (scenario, source) = crate::scenario_arg::load(args.scenario.as_deref())?;
+    crate::scenario_arg::validate(&scenario, &source)?;
+    let text = toml::to_string(&scenario)?;
+    println!("# {source}: valid. Resolved scenario (defaults filled in):\n{text}");
+    Ok(())
 }

@@ -15,6 +15,7 @@ mod merge;
 mod render;
 mod reproduce;
 mod run;
+mod scenario_arg;
 mod simulate;
 mod solve;
 

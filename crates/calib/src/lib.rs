@@ -1,2 +1,36 @@
-//! skypol-calib (placeholder; see ARCHITECTURE.md).
+//! # skypol-calib: calibration of POL-OP installation angles and voltage biases
+//!
+//! Owns the paper's second contribution (Xian et al. 2014, sec. 3): from turntable measurements
+//! at known relative input angles, estimate the installation-angle errors `eps_ij`, the voltage
+//! biases `b_i` and the reference angle `phi_0` by iterative least squares on the angle residuals,
+//! with the analytic Jacobian of the LS angle (appendix A.1-A.12). Also a Levenberg-Marquardt
+//! variant and Zhao's LS-SVM error-curve baseline.
+//!
+//! ## Design decisions
+//!
+//! * Conventions as docs/CONVENTIONS.md: measured = true + error, compensation subtracts,
+//!   `eps_11 = 0`; radians and volts inside.
+//! * The LS angle and its Jacobian are computed here from `A` and `Y` (eq. 4-10) rather than
+//!   through `skypol-solver`, because the Jacobian chain needs the intermediate sums of the closed
+//!   form; a test checks both agree (same equations as `skypol_solver::solve_ls`).
+//! * Normal equations `H^T H` are accumulated row by row (no `N x 3n` matrix), so memory is O(1)
+//!   in the number of measurements and one iteration is O(N n_units^2).
+//! * Non-convergence is a [`CalibError`] carrying the iteration history, never a result.
+//! * No I/O: files (`calib.json`, CSV) live in `skypol-sim` and the CLI.
 #![deny(missing_docs)]
+
+pub mod error;
+pub mod iterate;
+pub mod lsangle;
+pub mod lssvm;
+pub mod params;
+pub mod synth;
+
+pub use error::CalibError;
+pub use iterate::{CalibConfig, Calibration, IterationRecord, Method, StopReason, calibrate};
+pub use lsangle::{LsAngle, ls_angle, ls_angle_with_jacobian, paper_nominal_rad, wrap_axis_rad};
+pub use lssvm::{LsSvm, LsSvmConfig};
+pub use params::{CalibData, CalibParams};
+
+#[cfg(test)]
+mod tests;

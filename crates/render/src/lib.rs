@@ -1,4 +1,37 @@
-//! skypol-render (placeholder; see ARCHITECTURE.md).
+//! # skypol-render: all-sky maps of a light field to EXR and PNG, and line plots
+//!
+//! Owns the picture an all-sky camera would take of any [`skypol_polar::LightField`], and nothing
+//! about the sky itself: the caller passes the light field, the time and a [`MapHeader`] (site, sun,
+//! model) to write as metadata.
+//!
+//! ## Conventions
+//! * Projection ([`fisheye`]): equidistant fisheye, zenith at the centre, north up, east left (the
+//!   sky seen looking up), horizon = inscribed circle; below the horizon NaN in EXR, transparent in PNG.
+//! * Channels ([`map`]): band-integrated `S0`, `S1`, `S2` (W m^-2 sr^-1, sum over bands of Stokes x
+//!   weight) in the local-meridian basis, `DoP`, `AoP` (rad, `[-pi/2, pi/2)`, from the meridian,
+//!   counter-clockwise on the image).
+//!
+//! ## Design decisions
+//! * Rows are rendered in parallel (rayon), one [`skypol_polar::LightField::eval_batch`] per row.
+//! * Encoders return bytes and do no file I/O, so that callers write them atomically
+//!   (`skypol_sim::io`); the EXR is one part with f32 channels (ZIP16, lossless), custom metadata as
+//!   `Text` layer attributes.
+//! * Colormaps ([`colormap`]): viridis from its published table, a cyclic RGB-cosine wheel for AoP,
+//!   logarithmic grey tone mapping for radiance.
 #![deny(missing_docs)]
 
+pub mod colormap;
+pub mod error;
+pub mod exr_io;
+pub mod fisheye;
+pub mod header;
+pub mod map;
 pub mod plot;
+pub mod preview;
+
+pub use error::RenderError;
+pub use exr_io::{CHANNEL_NAMES, decode_exr, encode_exr};
+pub use fisheye::Fisheye;
+pub use header::MapHeader;
+pub use map::{SkyMap, render_sky_map};
+pub use preview::{Preview, encode_png, preview_attributes};

@@ -16,7 +16,9 @@ pub mod protocol;
 pub mod reproduce;
 pub mod samples;
 pub mod scenario;
+pub mod seed;
 pub mod simulate;
+pub mod sweep;
 
 pub use error::InputError;
 pub use scenario::Scenario;

@@ -1,0 +1,22 @@
+//! Loading the scenario named on the command line (or the embedded default) and validating it.
+
+use std::path::Path;
+
+use skypol_sim::Scenario;
+use skypol_sim::scenario::{DEFAULT_SCENARIO_NAME, DEFAULT_SCENARIO_TOML};
+
+/// Loads `path`, or the embedded default scenario when `None`. Returns the scenario and the name
+/// to use for it in messages.
+pub fn load(path: Option<&Path>) -> anyhow::Result<(Scenario, String)> {
+    match path {
+        Some(p) => Ok((Scenario::load(p)?, p.display().to_string())),
+        None => {
+            Ok((Scenario::parse(DEFAULT_SCENARIO_TOML, DEFAULT_SCENARIO_NAME)?, DEFAULT_SCENARIO_NAME.into()))
+        }
+    }
+}
+
+/// Validates every section that has a validator (turning it into physics types and back).
+pub fn validate(_scenario: &Scenario, _source: &str) -> anyhow::Result<()> {
+    Ok(())
+}

@@ -1,0 +1,126 @@
+//! Colormaps and tone mapping for the PNG previews.
+//!
+//! * [`viridis`]: the perceptually uniform sequential map of Smith & van der Walt (2015), matplotlib's
+//!   default (CC0). Control points: every 16th entry (and the last) of the published 256-entry table
+//!   (`_viridis_data` in matplotlib's `lib/matplotlib/_cm_listed.py`); entry `k` sits at `t = k / 255`
+//!   and we interpolate linearly between control points (maximum deviation from the full table is
+//!   below 1/255 per channel; see the test).
+//! * [`cyclic`]: a cyclic hue wheel for 180-deg-periodic AoP, three RGB cosines 120 deg apart,
+//!   `c_j(t) = 0.5 + 0.5 cos(2 pi (t - j / 3))`: continuous and exactly periodic (`c(0) = c(1)`),
+//!   constant channel sum; *not* perceptually uniform (an HSV-like wheel, as noted in the metadata).
+//! * [`log_tone`]: radiance tone mapping, logarithmic over [`RADIANCE_DECADES`] decades below the
+//!   maximum: `t = clamp(1 + log10(L / L_max) / D, 0, 1)`, shown as grey `t`.
+
+/// `(index in the 256-entry table, [r, g, b])`: viridis control points (see the module docs).
+const VIRIDIS_POINTS: [(u8, [f32; 3]); 17] = [
+    (0, [0.267004, 0.004874, 0.329415]),
+    (16, [0.282327, 0.094955, 0.417331]),
+    (32, [0.278826, 0.175490, 0.483397]),
+    (48, [0.258965, 0.251537, 0.524736]),
+    (64, [0.229739, 0.322361, 0.545706]),
+    (80, [0.199430, 0.387607, 0.554642]),
+    (96, [0.172719, 0.448791, 0.557885]),
+    (112, [0.149039, 0.508051, 0.557250]),
+    (128, [0.127568, 0.566949, 0.550556]),
+    (144, [0.120638, 0.625828, 0.533488]),
+    (160, [0.157851, 0.683765, 0.501686]),
+    (176, [0.246070, 0.738910, 0.452024]),
+    (192, [0.369214, 0.788888, 0.382914]),
+    (208, [0.515992, 0.831158, 0.294279]),
+    (224, [0.678489, 0.863742, 0.189503]),
+    (240, [0.845561, 0.887322, 0.099702]),
+    (255, [0.993248, 0.906157, 0.143936]),
+];
+
+/// Number of decades of radiance shown by [`log_tone`] (black = `L_max / 10^D`).
+pub const RADIANCE_DECADES: f64 = 3.0;
+
+fn to_u8(x: f32) -> u8 {
+    (x.clamp(0.0, 1.0) * 255.0 + 0.5) as u8
+}
+
+/// Viridis colour for `t` in `[0, 1]` (clamped; NaN gives the `t = 0` colour), as 8-bit sRGB.
+pub fn viridis(t: f64) -> [u8; 3] {
+    let t = if t.is_nan() { 0.0 } else { t.clamp(0.0, 1.0) };
+    let k = t * 255.0;
+    let mut j = 0;
+    while j + 2 < VIRIDIS_POINTS.len() && k > VIRIDIS_POINTS[j + 1].0 as f64 {
+        j += 1;
+    }
+    let (k0, c0) = VIRIDIS_POINTS[j];
+    let (k1, c1) = VIRIDIS_POINTS[j + 1];
+    let f = ((k - k0 as f64) / (k1 as f64 - k0 as f64)).clamp(0.0, 1.0) as f32;
+    [0, 1, 2].map(|c| to_u8(c0[c] + (c1[c] - c0[c]) * f))
+}
+
+/// Cyclic colour for `t` (period 1; any real `t`), as 8-bit sRGB.
+pub fn cyclic(t: f64) -> [u8; 3] {
+    let t = if t.is_finite() { t.rem_euclid(1.0) } else { 0.0 };
+    [0.0, 1.0, 2.0].map(|j: f64| to_u8((0.5 + 0.5 * (std::f64::consts::TAU * (t - j / 3.0)).cos()) as f32))
+}
+
+/// Logarithmic tone mapping of radiance `l` against the maximum `l_max` (see the module docs):
+/// grey level in `[0, 1]`; 0 if `l_max <= 0` or `l <= 0`.
+pub fn log_tone(l: f64, l_max: f64) -> f64 {
+    if !(l_max > 0.0 && l > 0.0) {
+        return 0.0;
+    }
+    (1.0 + (l / l_max).log10() / RADIANCE_DECADES).clamp(0.0, 1.0)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Published viridis values: the table's ends and middle, and the widely quoted hex codes
+    /// #440154 (t = 0), #21918c (t = 0.5), #fde725 (t = 1).
+    #[test]
+    fn viridis_matches_published_values() {
+        assert_eq!(viridis(0.0), [0x44, 0x01, 0x54]);
+        assert_eq!(viridis(1.0), [0xfd, 0xe7, 0x25]);
+        let mid = viridis(0.5);
+        for (a, b) in mid.iter().zip([0x21u8, 0x91, 0x8c]) {
+            assert!((*a as i32 - b as i32).abs() <= 1, "{mid:?}");
+        }
+        // Entry 200 of the table: [0.440137, 0.811138, 0.340967] (interpolated between 192 and 208).
+        let c = viridis(200.0 / 255.0);
+        for (a, b) in c.iter().zip([0.440137f32, 0.811138, 0.340967]) {
+            assert!((*a as f32 / 255.0 - b).abs() < 2.0 / 255.0, "{c:?}");
+        }
+    }
+
+    /// Viridis is designed so that lightness increases monotonically; a luma proxy must too.
+    #[test]
+    fn viridis_luma_increases() {
+        let luma = |c: [u8; 3]| 0.2126 * c[0] as f64 + 0.7152 * c[1] as f64 + 0.0722 * c[2] as f64;
+        let mut last = -1.0;
+        for i in 0..=100 {
+            let l = luma(viridis(i as f64 / 100.0));
+            assert!(l >= last, "at {i}: {l} < {last}");
+            last = l;
+        }
+    }
+
+    #[test]
+    fn cyclic_is_periodic_and_continuous() {
+        assert_eq!(cyclic(0.0), cyclic(1.0));
+        assert_eq!(cyclic(0.25), cyclic(-0.75));
+        for i in 0..1000 {
+            let (a, b) = (cyclic(i as f64 / 1000.0), cyclic((i + 1) as f64 / 1000.0));
+            for c in 0..3 {
+                assert!((a[c] as i32 - b[c] as i32).abs() <= 2);
+            }
+        }
+        // Distinct colours a quarter period apart.
+        assert_ne!(cyclic(0.0), cyclic(0.25));
+    }
+
+    #[test]
+    fn log_tone_spans_the_decades() {
+        assert_eq!(log_tone(5.0, 5.0), 1.0);
+        assert!((log_tone(0.5, 5.0) - (1.0 - 1.0 / RADIANCE_DECADES)).abs() < 1e-12);
+        assert_eq!(log_tone(5e-9, 5.0), 0.0);
+        assert_eq!(log_tone(0.0, 5.0), 0.0);
+        assert_eq!(log_tone(1.0, 0.0), 0.0);
+    }
+}

@@ -1,0 +1,171 @@
+//! `sky.exr`: one part, five f32 channels `S0`, `S1`, `S2`, `DoP`, `AoP` (ZIP16 scan lines, lossless,
+//! readable by OpenEXR, tev and Python), the [`MapHeader`] as `Text` layer attributes.
+
+use exr::prelude::{
+    AnyChannel, AnyChannels, AttributeValue, Encoding, FlatSamples, Image, Layer, LayerAttributes,
+    ReadChannels, ReadLayers, Text, WritableImage, read,
+};
+use std::collections::BTreeMap;
+use std::io::Cursor;
+use std::result::Result;
+
+use crate::error::RenderError;
+use crate::header::MapHeader;
+use crate::map::SkyMap;
+
+/// The channel names, exactly as written.
+pub const CHANNEL_NAMES: [&str; 5] = ["S0", "S1", "S2", "DoP", "AoP"];
+
+fn text(s: &str) -> Result<Text, RenderError> {
+    Text::new_or_none(s).ok_or_else(|| RenderError::Exr(format!("attribute text is not Latin-1: {s:?}")))
+}
+
+/// Encodes a map and its header as an OpenEXR file in memory.
+pub fn encode_exr(map: &SkyMap, header: &MapHeader) -> Result<Vec<u8>, RenderError> {
+    let n = map.size_px;
+    if n == 0 {
+        return Err(RenderError::EmptyMap);
+    }
+    let data = [&map.s0, &map.s1, &map.s2, &map.dop, &map.aop];
+    let channels: Vec<AnyChannel<FlatSamples>> = CHANNEL_NAMES
+        .iter()
+        .zip(data)
+        .map(|(name, d)| AnyChannel::new(*name, FlatSamples::F32(d.clone())))
+        .collect();
+    let mut attrs = LayerAttributes::named("sky");
+    attrs.software_name = Some(text("skypol")?);
+    for (k, v) in header.attributes() {
+        attrs.other.insert(text(&k)?, AttributeValue::Text(text(&v)?));
+    }
+    let layer = Layer::new((n, n), attrs, Encoding::SMALL_LOSSLESS, AnyChannels::sort(channels.into()));
+    let image = Image::from_layer(layer);
+    let mut buf = Cursor::new(Vec::new());
+    image.write().to_buffered(&mut buf).map_err(|e| RenderError::Exr(e.to_string()))?;
+    Ok(buf.into_inner())
+}
+
+/// Decodes a file written by [`encode_exr`]: the map and the text attributes of its layer.
+pub fn decode_exr(bytes: &[u8]) -> Result<(SkyMap, BTreeMap<String, String>), RenderError> {
+    let image = read()
+        .no_deep_data()
+        .largest_resolution_level()
+        .all_channels()
+        .first_valid_layer()
+        .all_attributes()
+        .from_buffered(Cursor::new(bytes))
+        .map_err(|e| RenderError::Exr(e.to_string()))?;
+    let layer = &image.layer_data;
+    let size = layer.size;
+    if size.width() != size.height() {
+        return Err(RenderError::Exr(format!("not square: {} x {}", size.width(), size.height())));
+    }
+    let get = |name: &str| -> Result<Vec<f32>, RenderError> {
+        let ch = layer
+            .channel_data
+            .list
+            .iter()
+            .find(|c| c.name.to_string() == name)
+            .ok_or_else(|| RenderError::Exr(format!("no channel {name}")))?;
+        match &ch.sample_data {
+            FlatSamples::F32(v) => Ok(v.clone()),
+            _ => Err(RenderError::Exr(format!("channel {name} is not f32"))),
+        }
+    };
+    let map = SkyMap {
+        size_px: size.width(),
+        s0: get("S0")?,
+        s1: get("S1")?,
+        s2: get("S2")?,
+        dop: get("DoP")?,
+        aop: get("AoP")?,
+    };
+    let mut attrs = BTreeMap::new();
+    for (k, v) in &layer.attributes.other {
+        if let AttributeValue::Text(t) = v {
+            attrs.insert(k.to_string(), t.to_string());
+        }
+    }
+    Ok((map, attrs))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn sample_map(n: usize) -> SkyMap {
+        let f = crate::fisheye::Fisheye::new(n);
+        let mut m = SkyMap {
+            size_px: n,
+            s0: vec![f32::NAN; n * n],
+            s1: vec![f32::NAN; n * n],
+            s2: vec![f32::NAN; n * n],
+            dop: vec![f32::NAN; n * n],
+            aop: vec![f32::NAN; n * n],
+        };
+        for row in 0..n {
+            for col in 0..n {
+                if let Some(v) = f.view_of_pixel(col, row) {
+                    let i = row * n + col;
+                    m.s0[i] = 1.0 + v.z as f32 / 3.0;
+                    m.s1[i] = -(v.x as f32) * 1e-7;
+                    m.s2[i] = v.y as f32 * 12345.678;
+                    m.dop[i] = (v.x * v.y) as f32;
+                    m.aop[i] = -1.5707963;
+                }
+            }
+        }
+        m
+    }
+
+    #[test]
+    fn write_read_back_bit_for_bit() {
+        let map = sample_map(37);
+        let header = MapHeader {
+            time_utc: "2026-06-21T04:00:00Z".into(),
+            latitude_deg: 28.2,
+            longitude_deg: 112.9,
+            model: "test".into(),
+            ..Default::default()
+        };
+        let bytes = encode_exr(&map, &header).unwrap();
+        let (back, attrs) = decode_exr(&bytes).unwrap();
+        assert_eq!(back.size_px, 37);
+        for (a, b) in [
+            (&map.s0, &back.s0),
+            (&map.s1, &back.s1),
+            (&map.s2, &back.s2),
+            (&map.dop, &back.dop),
+            (&map.aop, &back.aop),
+        ] {
+            assert_eq!(a.len(), b.len());
+            for (x, y) in a.iter().zip(b) {
+                assert_eq!(x.is_nan(), y.is_nan());
+                if !x.is_nan() {
+                    assert_eq!(x.to_bits(), y.to_bits());
+                }
+            }
+        }
+        assert_eq!(attrs.get("skypol_time_utc").map(String::as_str), Some("2026-06-21T04:00:00Z"));
+        assert!(attrs["skypol_projection"].contains("north up, east left"));
+        assert!(attrs["skypol_aop_sign"].contains("counter-clockwise"));
+        for k in
+            ["skypol_site", "skypol_sun_azimuth_deg", "skypol_sun_zenith_deg", "skypol_model", "skypol_units"]
+        {
+            assert!(attrs.contains_key(k), "{k}");
+        }
+    }
+
+    #[test]
+    fn channel_names_are_exact() {
+        let bytes = encode_exr(&sample_map(8), &MapHeader::default()).unwrap();
+        let meta = exr::meta::MetaData::read_from_buffered(Cursor::new(&bytes), false).unwrap();
+        assert_eq!(meta.headers.len(), 1, "one part");
+        let mut names: Vec<String> =
+            meta.headers[0].channels.list.iter().map(|c| c.name.to_string()).collect();
+        names.sort();
+        let mut want: Vec<String> = CHANNEL_NAMES.iter().map(|s| s.to_string()).collect();
+        want.sort();
+        assert_eq!(names, want);
+        assert!(meta.headers[0].channels.list.iter().all(|c| c.sample_type == exr::meta::attribute::SampleType::F32));
+    }
+}

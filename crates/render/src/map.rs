@@ -1,0 +1,233 @@
+//! Rendering a [`LightField`] into an all-sky [`SkyMap`] (five f32 channels).
+//!
+//! For every pixel above the horizon (see [`crate::fisheye`]):
+//! * `S0`, `S1`, `S2`: band-integrated Stokes radiance, `sum_b S_b w_b` over the light field's
+//!   [`skypol_polar::SpectralBands`] (W m^-2 sr^-1), expressed in the local-meridian basis
+//!   ([`skypol_polar::meridian_basis`]: the unit vector perpendicular to the view, in the vertical
+//!   plane, pointing toward the zenith);
+//! * `DoP = sqrt(S1^2 + S2^2 + S3^2) / S0` (0 where `S0 <= 0`);
+//! * `AoP = atan2(S2, S1) / 2` wrapped into `[-pi/2, pi/2)` radians (0 where unpolarized): the angle
+//!   of the e-vector from the local meridian, measured (polar-crate convention) from the basis x
+//!   toward `propagation x basis_x`. For sky light seen looking up this is **counter-clockwise on
+//!   the image** (north up, east left), i.e. from "toward the zenith" toward the observer's *left*
+//!   when facing the sky: at the southern point of the image `propagation x meridian` is east.
+//!
+//! Pixels on or outside the horizon circle are NaN in all five channels.
+
+use glam::{DVec3, DVec4};
+use rayon::prelude::*;
+use skypol_polar::{LightField, StokesBatch, meridian_basis, wrap_signed_quarter_turn_rad};
+
+use crate::fisheye::Fisheye;
+
+/// An all-sky map: five channels of `size_px * size_px` f32, row-major (row 0 at the top).
+#[derive(Clone, Debug, PartialEq)]
+pub struct SkyMap {
+    /// Width and height in pixels.
+    pub size_px: usize,
+    /// Band-integrated radiance, W m^-2 sr^-1.
+    pub s0: Vec<f32>,
+    /// Band-integrated Stokes S1 in the local-meridian basis, W m^-2 sr^-1.
+    pub s1: Vec<f32>,
+    /// Band-integrated Stokes S2 in the local-meridian basis, W m^-2 sr^-1.
+    pub s2: Vec<f32>,
+    /// Degree of polarization, 0..1.
+    pub dop: Vec<f32>,
+    /// Angle of polarization from the local meridian, radians in `[-pi/2, pi/2)`.
+    pub aop: Vec<f32>,
+}
+
+impl SkyMap {
+    /// Index of pixel `(col, row)` in the channel vectors.
+    pub fn index(&self, col: usize, row: usize) -> usize {
+        row * self.size_px + col
+    }
+
+    /// The largest S0 over the sky (0 if the sky is dark or the map is empty).
+    pub fn max_s0(&self) -> f32 {
+        self.s0.iter().copied().filter(|x| x.is_finite()).fold(0.0, f32::max)
+    }
+}
+
+/// Band-integrated Stokes of one direction, rotated from `basis_x` into the local-meridian basis of
+/// `view`; returns `[S0, S1, S2, S3]`.
+///
+/// Rotation (Mitsuba 3 `rotator`, as [`skypol_polar::Stokes::in_basis`]): with `c = m . x` and
+/// `s = m . (k x x)` (`k = -view` the propagation, `m` the meridian), the angle from `x` to `m` has
+/// `cos 2t = c^2 - s^2`, `sin 2t = 2 c s`; `S1' = cos 2t S1 + sin 2t S2`, `S2' = -sin 2t S1 + cos 2t S2`.
+pub fn meridian_stokes(view: DVec3, basis_x: DVec3, bands: &[DVec4], weights_nm: &[f64]) -> DVec4 {
+    let mut s = DVec4::ZERO;
+    for (sb, w) in bands.iter().zip(weights_nm) {
+        s += *sb * *w;
+    }
+    let m = meridian_basis(view);
+    let k = -view;
+    let c = m.dot(basis_x);
+    let sn = m.dot(k.cross(basis_x));
+    let norm = c * c + sn * sn;
+    if norm == 0.0 {
+        return s;
+    }
+    let cos2 = (c * c - sn * sn) / norm;
+    let sin2 = 2.0 * c * sn / norm;
+    DVec4::new(s.x, cos2 * s.y + sin2 * s.z, -sin2 * s.y + cos2 * s.z, s.w)
+}
+
+/// DoP and AoP (radians, `[-pi/2, pi/2)`) of band-integrated meridian-basis Stokes.
+pub fn dop_aop(s: DVec4) -> (f64, f64) {
+    if !(s.x > 0.0) {
+        return (0.0, 0.0);
+    }
+    let dop = (s.y * s.y + s.z * s.z + s.w * s.w).sqrt() / s.x;
+    let aop = if s.y == 0.0 && s.z == 0.0 { 0.0 } else { wrap_signed_quarter_turn_rad(0.5 * s.z.atan2(s.y)) };
+    (dop, aop)
+}
+
+/// Renders `field` at `t_unix_s` onto a `size_px` x `size_px` equidistant fisheye (rows in parallel,
+/// one [`LightField::eval_batch`] per row).
+pub fn render_sky_map(field: &dyn LightField, t_unix_s: f64, size_px: usize) -> SkyMap {
+    let fisheye = Fisheye::new(size_px);
+    let n = fisheye.size_px();
+    let weights = field.bands().weights_nm().to_vec();
+    let mut px = vec![[f32::NAN; 5]; n * n];
+    px.par_chunks_mut(n).enumerate().for_each_init(
+        || (Vec::<DVec3>::with_capacity(n), Vec::<usize>::with_capacity(n), StokesBatch::default()),
+        |(views, cols, batch), (row, out)| {
+            views.clear();
+            cols.clear();
+            for col in 0..n {
+                if let Some(v) = fisheye.view_of_pixel(col, row) {
+                    views.push(v);
+                    cols.push(col);
+                }
+            }
+            if views.is_empty() {
+                return;
+            }
+            field.eval_batch(t_unix_s, views, batch);
+            for (i, (&col, &v)) in cols.iter().zip(views.iter()).enumerate() {
+                let s = meridian_stokes(v, batch.basis_x[i], batch.bands_of(i), &weights);
+                let (dop, aop) = dop_aop(s);
+                out[col] = [s.x as f32, s.y as f32, s.z as f32, dop as f32, aop as f32];
+            }
+        },
+    );
+    let channel = |c: usize| px.par_iter().map(|p| p[c]).collect::<Vec<f32>>();
+    SkyMap { size_px: n, s0: channel(0), s1: channel(1), s2: channel(2), dop: channel(3), aop: channel(4) }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use approx::assert_abs_diff_eq;
+    use skypol_polar::{SpectralBands, Stokes, dir_from_zenith_azimuth, perpendicular_basis};
+    use std::f64::consts::PI;
+
+    /// A test light field with fully known polarization: a fixed 3-D e-vector (projected onto the
+    /// plane of each ray), DoP 0.5, S0 = 2 (b + 1) in band b, returned in an arbitrary (Duff et al.)
+    /// basis so that the renderer's basis change is exercised.
+    struct FixedEVector {
+        bands: SpectralBands,
+        e: DVec3,
+    }
+
+    impl LightField for FixedEVector {
+        fn bands(&self) -> &SpectralBands {
+            &self.bands
+        }
+        fn eval(&self, _t: f64, v: DVec3, s_out: &mut [DVec4]) -> DVec3 {
+            let basis = perpendicular_basis(-v);
+            let st = Stokes::linear(2.0, 0.5, self.e, -v).in_basis(basis);
+            for (b, s) in s_out.iter_mut().enumerate() {
+                *s = st.s * (b as f64 + 1.0);
+            }
+            st.basis_x
+        }
+    }
+
+    #[test]
+    fn basis_rotation_matches_stokes_in_basis() {
+        let v = dir_from_zenith_azimuth(0.7, 2.1);
+        let x = perpendicular_basis(-v);
+        let st = Stokes { s: DVec4::new(1.0, 0.3, -0.2, 0.05), basis_x: x, propagation: -v };
+        let want = st.in_basis(meridian_basis(v));
+        let got = meridian_stokes(v, x, &[st.s], &[1.0]);
+        assert_abs_diff_eq!(got, want.s, epsilon = 1e-12);
+    }
+
+    #[test]
+    fn band_integration_and_pixel_values_match_direct_evaluation() {
+        let field = FixedEVector {
+            bands: SpectralBands::new(vec![450.0, 550.0], vec![10.0, 30.0]).unwrap(),
+            e: DVec3::new(0.3, 0.8, 0.1).normalize(),
+        };
+        let map = render_sky_map(&field, 0.0, 33);
+        let f = Fisheye::new(33);
+        for (col, row) in [(16, 16), (5, 20), (25, 9), (16, 2)] {
+            let v = f.view_of_pixel(col, row).unwrap();
+            let i = map.index(col, row);
+            // S0 = sum 2 (b + 1) w_b = 2 * 10 + 4 * 30.
+            assert_abs_diff_eq!(map.s0[i], 140.0, epsilon = 1e-4);
+            assert_abs_diff_eq!(map.dop[i], 0.5, epsilon = 1e-6);
+            // AoP: angle of the projected e-vector from the meridian toward k x m.
+            let m = meridian_basis(v);
+            let y = (-v).cross(m);
+            let want = wrap_signed_quarter_turn_rad(field.e.dot(y).atan2(field.e.dot(m)));
+            assert_abs_diff_eq!(map.aop[i] as f64, want, epsilon = 1e-6);
+        }
+    }
+
+    #[test]
+    fn below_horizon_is_nan_and_above_is_finite() {
+        let field = FixedEVector { bands: SpectralBands::single(500.0).unwrap(), e: DVec3::Z };
+        let map = render_sky_map(&field, 0.0, 40);
+        let f = Fisheye::new(40);
+        for row in 0..40 {
+            for col in 0..40 {
+                let i = map.index(col, row);
+                let above = f.view_of_pixel(col, row).is_some();
+                for ch in [&map.s0, &map.s1, &map.s2, &map.dop, &map.aop] {
+                    assert_eq!(ch[i].is_nan(), !above, "pixel {col},{row}");
+                }
+            }
+        }
+        // An e-vector along the vertical is along the meridian: AoP 0 everywhere.
+        let i = map.index(30, 12);
+        assert_abs_diff_eq!(map.aop[i], 0.0, epsilon = 1e-6);
+    }
+
+    /// The sign of the AoP on the image: counter-clockwise (north up, east left). At a pixel south
+    /// of the zenith (below the centre) the meridian points up the image (toward the centre); an
+    /// e-vector horizontal toward east points to the image left, i.e. +90 deg counter-clockwise,
+    /// and an e-vector rotated 30 deg from the meridian toward east appears rotated
+    /// counter-clockwise (to the left of "up").
+    #[test]
+    fn aop_grows_counter_clockwise_on_the_image() {
+        let f = Fisheye::new(200);
+        let (col, row) = (100, 150); // south of the zenith
+        let v = f.view_of_pixel(col, row).unwrap();
+        assert!(v.y < 0.0);
+        let m = meridian_basis(v);
+        let east = DVec3::X;
+        let e30 = m * (PI / 6.0).cos() + (-v).cross(m) * (PI / 6.0).sin();
+        assert_abs_diff_eq!((-v).cross(m).dot(east), 1.0, epsilon = 1e-9);
+        let field = FixedEVector { bands: SpectralBands::single(500.0).unwrap(), e: e30 };
+        let map = render_sky_map(&field, 0.0, 200);
+        assert_abs_diff_eq!(map.aop[map.index(col, row)] as f64, PI / 6.0, epsilon = 1e-5);
+        // Where does the e-vector point on the image? Project a small step along it.
+        let (x0, y0) = f.position_of_view(v).unwrap();
+        let (x1, y1) = f.position_of_view(v + e30 * 1e-4).unwrap();
+        let (dx, dy) = (x1 - x0, y1 - y0);
+        // "Up" on the image is (0, -1); counter-clockwise of up means dx < 0 (left) with dy < 0.
+        assert!(dx < 0.0 && dy < 0.0, "({dx}, {dy})");
+    }
+
+    #[test]
+    fn unpolarized_and_dark_give_zero_not_nan() {
+        assert_eq!(dop_aop(DVec4::ZERO), (0.0, 0.0));
+        assert_eq!(dop_aop(DVec4::new(1.0, 0.0, 0.0, 0.0)), (0.0, 0.0));
+        let (d, a) = dop_aop(DVec4::new(1.0, 0.0, 0.5, 0.0));
+        assert_abs_diff_eq!(d, 0.5, epsilon = 1e-15);
+        assert_abs_diff_eq!(a, PI / 4.0, epsilon = 1e-15);
+    }
+}

@@ -1,0 +1,213 @@
+//! PNG previews (`radiance.png`, `dop.png`, `aop.png`): RGBA, same pixels as the EXR, pixels below
+//! the horizon transparent, a vertical colour bar in the top-right corner (outside the sky disc;
+//! top = maximum of the scale, bottom = minimum; no text: the scale is stated in the EXR header,
+//! see [`preview_attributes`]).
+//!
+//! * radiance: [`log_tone`] grey over [`RADIANCE_DECADES`] decades below the sky's maximum S0;
+//! * DoP: [`viridis`] over `[0, 1]`;
+//! * AoP: [`cyclic`] over `[-90, 90)` deg (the colour at -90 equals the colour at +90).
+
+use image::ImageEncoder;
+use image::codecs::png::{CompressionType, FilterType, PngEncoder};
+use rayon::prelude::*;
+
+use crate::colormap::{RADIANCE_DECADES, cyclic, log_tone, viridis};
+use crate::error::RenderError;
+use crate::fisheye::Fisheye;
+use crate::map::SkyMap;
+
+/// Which preview.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Preview {
+    /// Tone-mapped S0.
+    Radiance,
+    /// DoP, viridis.
+    Dop,
+    /// AoP, cyclic.
+    Aop,
+}
+
+/// The colour-bar rectangle `(x0, y0, width, height)` in pixels for an image of `n` pixels.
+pub fn colour_bar_rect(n: usize) -> (usize, usize, usize, usize) {
+    let w = (n / 32).max(2);
+    let h = (n / 5).max(8);
+    let m = (n / 64).max(1);
+    (n.saturating_sub(m + w), m, w, h)
+}
+
+/// Colour of scale position `t` in `[0, 1]` for a preview.
+fn scale_colour(p: Preview, t: f64) -> [u8; 3] {
+    match p {
+        Preview::Radiance => {
+            let g = (t.clamp(0.0, 1.0) * 255.0 + 0.5) as u8;
+            [g, g, g]
+        }
+        Preview::Dop => viridis(t),
+        Preview::Aop => cyclic(t),
+    }
+}
+
+/// Scale position of pixel `i` (`None` below the horizon).
+fn scale_of(p: Preview, map: &SkyMap, i: usize, s0_max: f64) -> Option<f64> {
+    let v = match p {
+        Preview::Radiance => map.s0[i],
+        Preview::Dop => map.dop[i],
+        Preview::Aop => map.aop[i],
+    };
+    if v.is_nan() {
+        return None;
+    }
+    Some(match p {
+        Preview::Radiance => log_tone(v as f64, s0_max),
+        Preview::Dop => v as f64,
+        Preview::Aop => (v as f64 + std::f64::consts::FRAC_PI_2) / std::f64::consts::PI,
+    })
+}
+
+/// RGBA8 pixels of a preview (row-major, `4 * n * n` bytes).
+pub fn preview_rgba(map: &SkyMap, p: Preview) -> Vec<u8> {
+    let n = map.size_px;
+    let s0_max = map.max_s0() as f64;
+    let fisheye = Fisheye::new(n);
+    let (bx, by, bw, bh) = colour_bar_rect(n);
+    let mut rgba = vec![0u8; 4 * n * n];
+    rgba.par_chunks_mut(4 * n.max(1)).enumerate().for_each(|(row, out)| {
+        for col in 0..n {
+            let i = row * n + col;
+            let px = &mut out[4 * col..4 * col + 4];
+            if let Some(t) = scale_of(p, map, i, s0_max) {
+                let c = scale_colour(p, t);
+                px.copy_from_slice(&[c[0], c[1], c[2], 255]);
+            } else if col >= bx
+                && col < bx + bw
+                && row >= by
+                && row < by + bh
+                && fisheye.view_of_pixel(col, row).is_none()
+            {
+                let t = 1.0 - (row - by) as f64 / (bh - 1) as f64;
+                let c = scale_colour(p, t);
+                px.copy_from_slice(&[c[0], c[1], c[2], 255]);
+            }
+        }
+    });
+    rgba
+}
+
+/// Encodes a preview as PNG (fast deflate: the previews are for looking, the EXR holds the data).
+pub fn encode_png(map: &SkyMap, p: Preview) -> Result<Vec<u8>, RenderError> {
+    let n = map.size_px;
+    if n == 0 {
+        return Err(RenderError::EmptyMap);
+    }
+    let rgba = preview_rgba(map, p);
+    let mut buf = Vec::new();
+    PngEncoder::new_with_quality(&mut buf, CompressionType::Fast, FilterType::Sub)
+        .write_image(&rgba, n as u32, n as u32, image::ExtendedColorType::Rgba8)
+        .map_err(|e| RenderError::Png(e.to_string()))?;
+    Ok(buf)
+}
+
+/// Header attributes describing the preview scales (so that the bars need no text).
+pub fn preview_attributes(map: &SkyMap) -> Vec<(String, String)> {
+    let m = map.max_s0();
+    vec![
+        (
+            "skypol_preview_radiance".into(),
+            format!(
+                "radiance.png: grey = 1 + log10(S0 / S0_max) / {RADIANCE_DECADES}, clamped to [0, 1]; \
+white = S0_max = {m:e} W m^-2 sr^-1, black <= S0_max / 10^{RADIANCE_DECADES}; bar top-right: top = white"
+            ),
+        ),
+        ("skypol_preview_dop".into(), "dop.png: viridis, DoP 0 (bottom of bar) .. 1 (top)".into()),
+        (
+            "skypol_preview_aop".into(),
+            "aop.png: cyclic RGB-cosine hue wheel, AoP -90 deg (bottom of bar) .. +90 deg (top), same colour at both ends"
+                .into(),
+        ),
+    ]
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::map::dop_aop;
+
+    fn map(n: usize) -> SkyMap {
+        let f = Fisheye::new(n);
+        let mut m = SkyMap {
+            size_px: n,
+            s0: vec![f32::NAN; n * n],
+            s1: vec![f32::NAN; n * n],
+            s2: vec![f32::NAN; n * n],
+            dop: vec![f32::NAN; n * n],
+            aop: vec![f32::NAN; n * n],
+        };
+        for row in 0..n {
+            for col in 0..n {
+                if let Some(v) = f.view_of_pixel(col, row) {
+                    let i = row * n + col;
+                    let (d, a) = dop_aop(glam::DVec4::new(1.0 + v.z, 0.5 * v.x, 0.5 * v.y, 0.0));
+                    m.s0[i] = (1.0 + v.z) as f32;
+                    m.dop[i] = d as f32;
+                    m.aop[i] = a as f32;
+                }
+            }
+        }
+        m
+    }
+
+    #[test]
+    fn transparent_below_horizon_opaque_colour_mapped_above() {
+        let n = 64;
+        let m = map(n);
+        let f = Fisheye::new(n);
+        for p in [Preview::Radiance, Preview::Dop, Preview::Aop] {
+            let rgba = preview_rgba(&m, p);
+            let (bx, by, bw, bh) = colour_bar_rect(n);
+            for row in 0..n {
+                for col in 0..n {
+                    let px = &rgba[4 * (row * n + col)..4 * (row * n + col) + 4];
+                    let in_bar = col >= bx && col < bx + bw && row >= by && row < by + bh;
+                    if f.view_of_pixel(col, row).is_some() {
+                        let t = scale_of(p, &m, row * n + col, m.max_s0() as f64).unwrap();
+                        assert_eq!(&px[..3], &scale_colour(p, t));
+                        assert_eq!(px[3], 255);
+                    } else if !in_bar {
+                        assert_eq!(px, &[0, 0, 0, 0], "{p:?} {col},{row}");
+                    } else {
+                        assert_eq!(px[3], 255, "bar is opaque");
+                    }
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn colour_bar_lies_outside_the_sky_disc_and_spans_the_scale() {
+        for n in [64usize, 256, 2048] {
+            let (bx, by, bw, bh) = colour_bar_rect(n);
+            let f = Fisheye::new(n);
+            for row in by..by + bh {
+                for col in bx..bx + bw {
+                    assert!(f.view_of_pixel(col, row).is_none(), "n={n} {col},{row}");
+                }
+            }
+        }
+        let m = map(256);
+        let rgba = preview_rgba(&m, Preview::Dop);
+        let (bx, by, _, bh) = colour_bar_rect(256);
+        let top = &rgba[4 * (by * 256 + bx)..4 * (by * 256 + bx) + 3];
+        let bottom = &rgba[4 * ((by + bh - 1) * 256 + bx)..4 * ((by + bh - 1) * 256 + bx) + 3];
+        assert_eq!(top, &viridis(1.0));
+        assert_eq!(bottom, &viridis(0.0));
+    }
+
+    #[test]
+    fn png_decodes_with_alpha() {
+        let m = map(32);
+        let bytes = encode_png(&m, Preview::Aop).unwrap();
+        let img = image::load_from_memory_with_format(&bytes, image::ImageFormat::Png).unwrap().to_rgba8();
+        assert_eq!(img.dimensions(), (32, 32));
+        assert_eq!(img.as_raw(), &preview_rgba(&m, Preview::Aop));
+    }
+}

@@ -1,0 +1,56 @@
+//! Rayleigh optical depth of the whole atmosphere.
+//!
+//! Hansen & Travis (1974), Space Sci. Rev. 16:527, eq. 2.29 (sea level, standard atmosphere):
+//! tau(lambda) = 0.008569 lambda^-4 (1 + 0.0113 lambda^-2 + 0.00013 lambda^-4), lambda in um,
+//! scaled by p / p0 (the optical depth is proportional to the column of air above the site).
+
+use crate::error::{SkyError, check_range};
+
+/// Standard sea-level pressure p0 of the Hansen & Travis formula, hPa.
+pub const P0_HPA: f64 = 1013.25;
+
+/// Wavelength range (nm) over which the formula is accepted (it is a fit to the visible and near
+/// infrared; outside this range absorption dominates anyway).
+pub const TAU_RANGE_NM: (f64, f64) = (200.0, 4000.0);
+
+/// Rayleigh optical depth at `wavelength_nm` for a site with surface pressure `pressure_hpa`.
+pub fn rayleigh_optical_depth(wavelength_nm: f64, pressure_hpa: f64) -> Result<f64, SkyError> {
+    check_range("wavelength_nm", wavelength_nm, TAU_RANGE_NM.0, TAU_RANGE_NM.1, "nm")?;
+    check_range("pressure_hpa", pressure_hpa, 0.0, 1100.0, "hPa")?;
+    let l2 = (wavelength_nm * 1e-3).powi(-2);
+    let l4 = l2 * l2;
+    Ok(0.008569 * l4 * (1.0 + 0.0113 * l2 + 0.00013 * l4) * (pressure_hpa / P0_HPA))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// By hand at 550 nm, sea level: lambda^-2 = 1 / 0.3025 = 3.305785, lambda^-4 = 10.928215;
+    /// 0.008569 * 10.928215 = 0.0936429; bracket 1 + 0.0373554 + 0.0014207 = 1.0387761;
+    /// tau = 0.0972740.
+    #[test]
+    fn hand_value_at_550_nm() {
+        let tau = rayleigh_optical_depth(550.0, P0_HPA).unwrap();
+        assert!((tau - 0.0972740).abs() < 2e-7, "{tau}");
+    }
+
+    /// Bodhaine et al. (1999), J. Atmos. Oceanic Technol. 16:1854, Table 3: 0.0973 at 550 nm,
+    /// sea level. Hansen & Travis agrees to 0.5 % there (the tolerance).
+    #[test]
+    fn agrees_with_bodhaine_at_550_nm() {
+        let tau = rayleigh_optical_depth(550.0, P0_HPA).unwrap();
+        assert!((tau / 0.0973 - 1.0).abs() < 5e-3, "{tau}");
+    }
+
+    #[test]
+    fn scales_with_pressure_and_lambda() {
+        let a = rayleigh_optical_depth(450.0, P0_HPA).unwrap();
+        let b = rayleigh_optical_depth(450.0, P0_HPA / 2.0).unwrap();
+        assert!((a / b - 2.0).abs() < 1e-12);
+        // Roughly lambda^-4: 450 nm is ~2.3 x 550 nm.
+        let r = a / rayleigh_optical_depth(550.0, P0_HPA).unwrap();
+        assert!(r > 2.2 && r < 2.4, "{r}");
+        assert!(rayleigh_optical_depth(100.0, P0_HPA).is_err());
+    }
+}
