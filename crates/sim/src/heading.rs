@@ -12,6 +12,9 @@
 //! * Tilted sensor: every root of `wrap(phi_model(psi) - phi_meas)` over `[0, 360)` deg, by a
 //!   scan for sign changes and bisection (the tilt is handled exactly, not by the level shortcut;
 //!   with the sun near the boresight there can be more than two roots).
+//! * When the measured angle sits at the extremum of the model angle over heading (no sign change;
+//!   with noise it can lie just beyond it), the heading of the smallest residual is returned and
+//!   flagged `weak`; beyond 2 deg of residual it is an error.
 //! * The 180-deg ambiguity (psi and psi + 180 deg give the same axis when level) is resolved with a
 //!   prior heading (the previous estimate or a coarse compass); without one, or when both
 //!   candidates are nearly equally far from the prior, the estimate is flagged ambiguous.
@@ -37,7 +40,7 @@ pub enum HeadingError {
         what: &'static str,
     },
     /// No heading reproduces the measured angle (inconsistent tilt and sun).
-    #[error("no heading reproduces the measured angle (residual at heading 0: {residual_deg:.3e} deg)")]
+    #[error("no heading reproduces the measured angle (smallest residual {residual_deg:.3} deg)")]
     NoConvergence {
         /// Final residual, degrees.
         residual_deg: f64,
@@ -54,6 +57,11 @@ pub struct HeadingEstimate {
     /// True when the prior could not decide (no prior, or the two nearest solutions within
     /// [`AMBIGUITY_MARGIN_RAD`] of equally far from it).
     pub ambiguous: bool,
+    /// True when the measured angle is at (or, with noise, beyond) the extremum of the model angle
+    /// over heading: `d phi / d psi = 0` there, so the heading is only determined to second order
+    /// (the sun near the boresight of a tilted sensor). The estimate is then the heading of the
+    /// smallest residual, and `alternative_rad` is 180 deg from it.
+    pub weak: bool,
 }
 
 /// Two candidates whose distances to the prior differ by less than this are ambiguous (30 deg).
@@ -100,12 +108,12 @@ pub fn estimate_heading(
         return Err(HeadingError::NonFinite { what: "sun or attitude" });
     }
     let sun = sun_world.normalize();
-    let roots = if pitch_rad == 0.0 && roll_rad == 0.0 && boresight_body == DVec3::Z {
+    let (roots, weak) = if pitch_rad == 0.0 && roll_rad == 0.0 && boresight_body == DVec3::Z {
         // Level: the closed form of the module docs.
         let psi = (phi_meas_rad + sun.x.atan2(sun.y) + FRAC_PI_2).rem_euclid(TAU);
         model_phi_rad(sun, psi, 0.0, 0.0, boresight_body)
             .ok_or(HeadingError::SunAtBoresight { angle_deg: sun.z.clamp(-1.0, 1.0).acos().to_degrees() })?;
-        vec![psi, (psi + PI).rem_euclid(TAU)]
+        (vec![psi, (psi + PI).rem_euclid(TAU)], false)
     } else {
         all_roots(phi_meas_rad, sun, pitch_rad, roll_rad, boresight_body)?
     };
@@ -121,7 +129,7 @@ pub fn estimate_heading(
         }
         _ => (roots[0], roots.get(1).copied().unwrap_or((roots[0] + PI).rem_euclid(TAU)), true),
     };
-    Ok(HeadingEstimate { heading_rad: chosen, alternative_rad: other, ambiguous })
+    Ok(HeadingEstimate { heading_rad: chosen, alternative_rad: other, ambiguous, weak })
 }
 
 /// Number of headings scanned for sign changes of the residual when tilted (4 deg apart).
@@ -136,7 +144,7 @@ fn all_roots(
     pitch_rad: f64,
     roll_rad: f64,
     boresight_body: DVec3,
-) -> Result<Vec<f64>, HeadingError> {
+) -> Result<(Vec<f64>, bool), HeadingError> {
     let residual = |psi: f64| -> Result<f64, HeadingError> {
         model_phi_rad(sun, psi, pitch_rad, roll_rad, boresight_body)
             .map(|m| wrap_signed_quarter_turn_rad(m - phi_meas_rad))
@@ -152,22 +160,7 @@ fn all_roots(
     for k in 1..=SCAN_STEPS {
         let b = k as f64 * step;
         let rb = residual(b)?;
-        if ra == 0.0 {
-            roots.push(a);
-        } else if ra.signum() != rb.signum() && (ra - rb).abs() < FRAC_PI_2 {
-            let (mut lo, mut hi, mut rlo) = (a, b, ra);
-            while hi - lo > 1e-13 {
-                let mid = 0.5 * (lo + hi);
-                let rm = residual(mid)?;
-                if rm.signum() == rlo.signum() {
-                    lo = mid;
-                    rlo = rm;
-                } else {
-                    hi = mid;
-                }
-            }
-            roots.push((0.5 * (lo + hi)).rem_euclid(TAU));
-        }
+        bracket_roots(&residual, (a, ra), (b, rb), 0, &mut roots)?;
         a = b;
         ra = rb;
     }
@@ -179,10 +172,92 @@ fn all_roots(
         }
     }
     if roots.is_empty() {
-        let r = residual(0.0)?;
+        return Ok((vec![argmin_abs_residual(&residual, step)?], true));
+    }
+    Ok((roots, false))
+}
+
+/// Largest residual accepted as a (weak) solution when no sign change exists: 2 deg, a few times
+/// the angle noise of a real sensor.
+const WEAK_RESIDUAL_MAX_RAD: f64 = 2.0 * PI / 180.0;
+
+/// The heading of the smallest `|residual|` (scan, then golden-section search to 1e-12 rad),
+/// for a measured angle at or just beyond the extremum of the model angle over heading.
+fn argmin_abs_residual(
+    residual: &impl Fn(f64) -> Result<f64, HeadingError>,
+    step: f64,
+) -> Result<f64, HeadingError> {
+    let mut best = (0.0, f64::INFINITY);
+    for k in 0..SCAN_STEPS {
+        let psi = k as f64 * step;
+        let r = residual(psi)?.abs();
+        if r < best.1 {
+            best = (psi, r);
+        }
+    }
+    let g = 0.5 * (5f64.sqrt() - 1.0);
+    let (mut lo, mut hi) = (best.0 - step, best.0 + step);
+    while hi - lo > 1e-12 {
+        let (x1, x2) = (hi - g * (hi - lo), lo + g * (hi - lo));
+        if residual(x1)?.abs() < residual(x2)?.abs() {
+            hi = x2;
+        } else {
+            lo = x1;
+        }
+    }
+    let psi = 0.5 * (lo + hi);
+    let r = residual(psi)?;
+    if r.abs() > WEAK_RESIDUAL_MAX_RAD {
         return Err(HeadingError::NoConvergence { residual_deg: r.to_degrees() });
     }
-    Ok(roots)
+    Ok(psi.rem_euclid(TAU))
+}
+
+/// Largest residual step (rad) accepted as continuous; a larger one is split until it is either
+/// small (a genuine crossing) or shorter than [`MIN_SPLIT_RAD`] (the +-90 deg wrap jump).
+const CONTINUOUS_STEP_RAD: f64 = PI / 8.0;
+
+/// Intervals of heading shorter than this are not split further (about 1e-7 deg).
+const MIN_SPLIT_RAD: f64 = 2e-9;
+
+/// Finds the roots of `residual` in `[a, b]`: where the residual changes sign continuously, by
+/// bisection to 1e-13 rad; where it jumps (the e-vector winds fast with the sun near the
+/// boresight, or the residual wraps at +-90 deg), by splitting the interval first.
+fn bracket_roots(
+    residual: &impl Fn(f64) -> Result<f64, HeadingError>,
+    (a, ra): (f64, f64),
+    (b, rb): (f64, f64),
+    depth: u32,
+    roots: &mut Vec<f64>,
+) -> Result<(), HeadingError> {
+    if ra == 0.0 {
+        roots.push(a);
+        return Ok(());
+    }
+    if (ra - rb).abs() >= CONTINUOUS_STEP_RAD {
+        if b - a < MIN_SPLIT_RAD || depth > 40 {
+            return Ok(()); // the wrap jump, not a root
+        }
+        let m = 0.5 * (a + b);
+        let rm = residual(m)?;
+        bracket_roots(residual, (a, ra), (m, rm), depth + 1, roots)?;
+        return bracket_roots(residual, (m, rm), (b, rb), depth + 1, roots);
+    }
+    if ra.signum() != rb.signum() {
+        let (mut lo, mut hi, mut rlo) = (a, b, ra);
+        while hi - lo > 1e-13 {
+            let mid = 0.5 * (lo + hi);
+            let rm = residual(mid)?;
+            if rm.signum() == rlo.signum() {
+                lo = mid;
+                rlo = rm;
+            } else {
+                hi = mid;
+            }
+        }
+        roots.push((0.5 * (lo + hi)).rem_euclid(TAU));
+    }
+    Ok(())
 }
 
 #[cfg(test)]
@@ -216,6 +291,25 @@ mod tests {
         assert!(matches!(err, HeadingError::SunAtBoresight { .. }));
     }
 
+    /// A tilted sensor with the sun 12 deg from the zenith (proptest regression): the measured
+    /// angle is the maximum of the model angle over heading, so the root is a tangent one; half a
+    /// degree beyond it (noise) there is no exact root, and the estimate is flagged weak.
+    #[test]
+    fn tangent_root_is_found_and_flagged_weak() {
+        let (heading, pitch, roll) = (3.6360679845227497, -0.2279554330080602, 0.33919365306990523);
+        let sun = dir_from_zenith_azimuth(0.2072856073052685, 5.6954191372014975);
+        let phi = model_phi_rad(sun, heading, pitch, roll, DVec3::Z).unwrap();
+        let est = estimate_heading(phi, sun, pitch, roll, DVec3::Z, Some(heading)).unwrap();
+        assert!(est.weak);
+        assert!(dist_deg(est.heading_rad, heading) < 1e-3);
+        let est =
+            estimate_heading(phi + 0.5f64.to_radians(), sun, pitch, roll, DVec3::Z, Some(heading)).unwrap();
+        assert!(est.weak);
+        assert!(dist_deg(est.heading_rad, heading) < 1.0, "{}", est.heading_rad.to_degrees());
+        let far = estimate_heading(phi + 10f64.to_radians(), sun, pitch, roll, DVec3::Z, Some(heading));
+        assert!(matches!(far, Err(HeadingError::NoConvergence { .. })), "{far:?}");
+    }
+
     #[test]
     fn no_prior_is_ambiguous() {
         let sun = dir_from_zenith_azimuth(0.8, 2.0);
@@ -237,10 +331,12 @@ mod tests {
             let b = from_heading_pitch_roll(heading, pitch, roll) * DVec3::Z;
             prop_assume!(sun.dot(b).acos() > 0.2);
             let phi = model_phi_rad(sun, heading, pitch, roll, DVec3::Z).unwrap();
-            let roots = all_roots(phi, sun, pitch, roll, DVec3::Z).unwrap();
-            prop_assert!(roots.iter().any(|r| dist_deg(*r, heading) < 1e-6), "{roots:?} vs {heading}");
+            let (roots, weak) = all_roots(phi, sun, pitch, roll, DVec3::Z).unwrap();
+            // At a tangent root (weak) the heading is determined only to second order.
+            let tol_deg = if weak { 1e-3 } else { 1e-6 };
+            prop_assert!(roots.iter().any(|r| dist_deg(*r, heading) < tol_deg), "{roots:?} vs {heading}");
             let est = estimate_heading(phi, sun, pitch, roll, DVec3::Z, Some(heading + prior_off)).unwrap();
-            prop_assert!(est.ambiguous || dist_deg(est.heading_rad, heading) < 1e-6,
+            prop_assert!(est.ambiguous || dist_deg(est.heading_rad, heading) < tol_deg,
                 "{} vs {}", est.heading_rad, heading);
         }
 
