@@ -26,13 +26,16 @@ pub fn rayleigh_optical_depth(wavelength_nm: f64, pressure_hpa: f64) -> Result<f
 mod tests {
     use super::*;
 
-    /// By hand at 550 nm, sea level: lambda^-2 = 1 / 0.3025 = 3.305785, lambda^-4 = 10.928215;
-    /// 0.008569 * 10.928215 = 0.0936429; bracket 1 + 0.0373554 + 0.0014207 = 1.0387761;
-    /// tau = 0.0972740.
+    /// By hand from Hansen & Travis (1974) eq. 2.29 at 550 nm, sea level:
+    /// lambda^-2 = 1 / 0.3025 = 3.3057851, lambda^-4 = 10.9282153;
+    /// 0.008569 * 10.9282153 = 0.0936439; bracket 1 + 0.0373554 + 0.0014207 = 1.0387761;
+    /// tau = 0.0936439 * 1.0387761 = 0.0972750.
+    /// (An earlier hand value, 0.0972740, carried a slip in the product 0.008569 * 10.928215,
+    /// written 0.0936429; the code follows the formula and Bodhaine et al. 1999's 0.0973.)
     #[test]
     fn hand_value_at_550_nm() {
         let tau = rayleigh_optical_depth(550.0, P0_HPA).unwrap();
-        assert!((tau - 0.0972740).abs() < 2e-7, "{tau}");
+        assert!((tau - 0.0972750).abs() < 2e-7, "{tau}");
     }
 
     /// Bodhaine et al. (1999), J. Atmos. Oceanic Technol. 16:1854, Table 3: 0.0973 at 550 nm,
