@@ -12,6 +12,7 @@ pub mod dataset;
 pub mod error;
 pub mod heading;
 pub mod io;
+pub mod navigate;
 pub mod protocol;
 pub mod reproduce;
 pub mod samples;

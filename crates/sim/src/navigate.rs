@@ -1,0 +1,338 @@
+//! From voltages to headings: each angle-computation method, then the heading estimate, per sample,
+//! with the errors against the truth where the truth is known (simulated data).
+//!
+//! * The solver sees only bias-corrected voltages and the installation angles the user believes in
+//!   (nominal, or calibrated by `skypol calibrate`), as on real hardware.
+//! * The heading comes from [`crate::heading::estimate_heading`] with the IMU's pitch and roll (not
+//!   the true ones) and the sun position; its 180-deg ambiguity is resolved by a prior: the same
+//!   method's previous heading, and for the first sample the configured initial prior (a coarse
+//!   compass).
+//! * Errors are wrapped: angle of polarization to `[-90, 90)` deg, heading to `[-180, 180)` deg.
+//!   A sample whose angle or heading cannot be computed is kept with its flags and no error value
+//!   (it is counted, not averaged).
+
+use glam::DVec3;
+use skypol_solver::{Method, PolOpUnit, Solution, SolveFlags};
+use std::f64::consts::{PI, TAU};
+
+use crate::heading::{HeadingError, estimate_heading};
+
+/// What is known of one sample: the measurement and (for simulated data) the truth.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Observation {
+    /// Time, seconds from the start of the run.
+    pub t_s: f64,
+    /// Measured voltages, one per unit (before bias correction), volts.
+    pub voltages_v: Vec<f64>,
+    /// Unit vector toward the sun, world frame (ENU).
+    pub sun_world: DVec3,
+    /// Pitch reported by the IMU, radians.
+    pub pitch_imu_rad: f64,
+    /// Roll reported by the IMU, radians.
+    pub roll_imu_rad: f64,
+    /// True heading, radians (simulated data only).
+    pub heading_true_rad: Option<f64>,
+    /// True angle of polarization along the boresight, body frame, radians (simulated data only).
+    pub phi_true_rad: Option<f64>,
+}
+
+/// How to turn observations into headings.
+#[derive(Clone, Debug, PartialEq)]
+pub struct NavConfig {
+    /// The installation angles to assume (nominal or calibrated).
+    pub units: Vec<PolOpUnit>,
+    /// Voltage biases to subtract, one per unit, volts (zero if uncalibrated).
+    pub biases_v: Vec<f64>,
+    /// The methods to run.
+    pub methods: Vec<Method>,
+    /// Prior for the first sample's heading (a coarse compass), radians; `None`: no prior, the
+    /// first heading is flagged ambiguous.
+    pub initial_prior_rad: Option<f64>,
+}
+
+/// One sample's result for one method.
+#[derive(Clone, Debug, PartialEq)]
+pub struct NavRow {
+    /// Time, seconds from the start of the run.
+    pub t_s: f64,
+    /// Angle of polarization, body frame, radians in `[0, pi)`; NaN when not computable (flagged).
+    pub phi_rad: f64,
+    /// Degree of polarization from the solve.
+    pub d: f64,
+    /// RMS voltage residual of the solve, volts.
+    pub residual_v: f64,
+    /// Solver flags.
+    pub solve_flags: SolveFlags,
+    /// Heading estimate, radians in `[0, 2 pi)`; `None` when not computable (see `note`).
+    pub heading_rad: Option<f64>,
+    /// The heading's 180-deg alternative could not be excluded by the prior.
+    pub ambiguous: bool,
+    /// The heading is determined only to second order (see [`crate::heading::HeadingEstimate`]).
+    pub weak: bool,
+    /// Angle error against the truth, radians in `[-pi/2, pi/2)`.
+    pub phi_err_rad: Option<f64>,
+    /// Heading error against the truth, radians in `[-pi, pi)`.
+    pub heading_err_rad: Option<f64>,
+    /// Why there is no angle or heading (empty when both exist).
+    pub note: String,
+}
+
+/// Wraps an angle difference of axes to `[-pi/2, pi/2)`.
+pub fn wrap_axis_err_rad(x: f64) -> f64 {
+    (x + PI / 2.0).rem_euclid(PI) - PI / 2.0
+}
+
+/// Wraps a heading difference to `[-pi, pi)`.
+pub fn wrap_heading_err_rad(x: f64) -> f64 {
+    (x + PI).rem_euclid(TAU) - PI
+}
+
+/// Runs every configured method over the observations (in time order). Returns one vector of rows
+/// per method, in the order of `cfg.methods`.
+pub fn navigate(observations: &[Observation], cfg: &NavConfig) -> Vec<Vec<NavRow>> {
+    cfg.methods.iter().map(|&m| navigate_one(observations, cfg, m)).collect()
+}
+
+fn navigate_one(observations: &[Observation], cfg: &NavConfig, method: Method) -> Vec<NavRow> {
+    let mut prior = cfg.initial_prior_rad;
+    let mut v = Vec::with_capacity(cfg.units.len());
+    observations
+        .iter()
+        .map(|o| {
+            v.clear();
+            v.extend(
+                o.voltages_v
+                    .iter()
+                    .zip(cfg.biases_v.iter().chain(std::iter::repeat(&0.0)))
+                    .map(|(x, b)| x - b),
+            );
+            let sol = skypol_solver::solve(method, &v, &cfg.units);
+            let row = row_of(o, sol, prior);
+            if let Some(h) = row.heading_rad {
+                prior = Some(h);
+            }
+            row
+        })
+        .collect()
+}
+
+fn row_of(o: &Observation, sol: Result<Solution, skypol_solver::SolveError>, prior: Option<f64>) -> NavRow {
+    let mut row = NavRow {
+        t_s: o.t_s,
+        phi_rad: f64::NAN,
+        d: f64::NAN,
+        residual_v: f64::NAN,
+        solve_flags: SolveFlags::default(),
+        heading_rad: None,
+        ambiguous: false,
+        weak: false,
+        phi_err_rad: None,
+        heading_err_rad: None,
+        note: String::new(),
+    };
+    let sol = match sol {
+        Ok(s) => s,
+        Err(e) => {
+            row.note = format!("solve: {e}");
+            return row;
+        }
+    };
+    row.phi_rad = sol.phi_rad;
+    row.d = sol.d;
+    row.residual_v = sol.residual;
+    row.solve_flags = sol.flags;
+    if !sol.phi_rad.is_finite() {
+        row.note = format!("angle undefined ({})", sol.flags.names().join("|"));
+        return row;
+    }
+    row.phi_err_rad = o.phi_true_rad.map(|t| wrap_axis_err_rad(sol.phi_rad - t));
+    if o.sun_world.z <= 0.0 {
+        row.note = "sun below the horizon".into();
+        return row;
+    }
+    match estimate_heading(sol.phi_rad, o.sun_world, o.pitch_imu_rad, o.roll_imu_rad, DVec3::Z, prior) {
+        Ok(est) => {
+            row.heading_rad = Some(est.heading_rad);
+            row.ambiguous = est.ambiguous;
+            row.weak = est.weak;
+            row.heading_err_rad = o.heading_true_rad.map(|t| wrap_heading_err_rad(est.heading_rad - t));
+        }
+        Err(e @ (HeadingError::SunAtBoresight { .. } | HeadingError::NoConvergence { .. })) => {
+            row.note = format!("heading: {e}");
+        }
+        Err(e) => row.note = format!("heading: {e}"),
+    }
+    row
+}
+
+/// Summary statistics of a set of errors (degrees in, degrees out).
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
+pub struct ErrorStats {
+    /// Number of samples with an error value.
+    pub n: usize,
+    /// Number of samples without one (flagged).
+    pub n_missing: usize,
+    /// Largest absolute error.
+    pub max_abs: f64,
+    /// Mean error.
+    pub mean: f64,
+    /// Standard deviation (population).
+    pub std: f64,
+    /// Root mean square.
+    pub rms: f64,
+}
+
+impl ErrorStats {
+    /// Statistics of the `Some` values; `None` values are counted as missing.
+    pub fn of(errors: impl IntoIterator<Item = Option<f64>>) -> Self {
+        let (mut n, mut missing, mut sum, mut sum2, mut max_abs) = (0usize, 0usize, 0.0, 0.0, 0.0f64);
+        for e in errors {
+            match e {
+                Some(x) if x.is_finite() => {
+                    n += 1;
+                    sum += x;
+                    sum2 += x * x;
+                    max_abs = max_abs.max(x.abs());
+                }
+                _ => missing += 1,
+            }
+        }
+        if n == 0 {
+            return Self {
+                n,
+                n_missing: missing,
+                max_abs: f64::NAN,
+                mean: f64::NAN,
+                std: f64::NAN,
+                rms: f64::NAN,
+            };
+        }
+        let mean = sum / n as f64;
+        let var = (sum2 / n as f64 - mean * mean).max(0.0);
+        Self { n, n_missing: missing, max_abs, mean, std: var.sqrt(), rms: (sum2 / n as f64).sqrt() }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use skypol_polar::dir_from_zenith_azimuth;
+    use skypol_solver::{model_voltages, paper_units};
+
+    /// The zenith e-vector of single scattering is parallel to `s x b` (PHYSICS.md sec. 1): the
+    /// true phi in the body frame of a sensor at this attitude.
+    fn phi_true(sun: DVec3, heading: f64, pitch: f64, roll: f64) -> f64 {
+        crate::heading::model_phi_rad(sun, heading, pitch, roll, DVec3::Z).unwrap()
+    }
+
+    /// A turning, tilted sensor with perfect voltages (paper model, d = 0.5) and a perfect IMU:
+    /// every method recovers phi to 1e-9 deg and the heading to 1e-6 deg, following the turn
+    /// through 360 deg with the previous heading as the prior.
+    #[test]
+    fn perfect_data_recovers_heading_through_a_full_turn() {
+        let sun = dir_from_zenith_azimuth(50f64.to_radians(), 140f64.to_radians());
+        let units = paper_units();
+        let obs: Vec<Observation> = (0..360)
+            .map(|k| {
+                let h = (k as f64 * 1.0_f64).to_radians();
+                let (p, r) = (0.05 * (k as f64 * 0.1).sin(), 0.04 * (k as f64 * 0.07).cos());
+                let phi = phi_true(sun, h, p, r);
+                Observation {
+                    t_s: k as f64,
+                    voltages_v: model_voltages(phi, 0.5, &units),
+                    sun_world: sun,
+                    pitch_imu_rad: p,
+                    roll_imu_rad: r,
+                    heading_true_rad: Some(h),
+                    phi_true_rad: Some(phi),
+                }
+            })
+            .collect();
+        let cfg = NavConfig {
+            units: units.clone(),
+            biases_v: vec![0.0; 3],
+            methods: Method::ALL.to_vec(),
+            initial_prior_rad: Some(0.3),
+        };
+        for rows in navigate(&obs, &cfg) {
+            let phi = ErrorStats::of(rows.iter().map(|r| r.phi_err_rad.map(f64::to_degrees)));
+            let head = ErrorStats::of(rows.iter().map(|r| r.heading_err_rad.map(f64::to_degrees)));
+            assert_eq!(phi.n, 360);
+            assert!(phi.max_abs < 1e-9, "{phi:?}");
+            assert_eq!(head.n, 360);
+            assert!(head.max_abs < 1e-6, "{head:?}");
+        }
+    }
+
+    /// Biases are subtracted before solving: a 20 mV bias on unit 2 with the same bias configured
+    /// leaves the angle exact; without it the angle is off.
+    #[test]
+    fn configured_biases_are_subtracted() {
+        let units = paper_units();
+        let sun = dir_from_zenith_azimuth(0.9, 1.0);
+        let phi = phi_true(sun, 0.7, 0.0, 0.0);
+        let mut v = model_voltages(phi, 0.6, &units);
+        v[1] += 0.02;
+        let o = Observation {
+            t_s: 0.0,
+            voltages_v: v,
+            sun_world: sun,
+            pitch_imu_rad: 0.0,
+            roll_imu_rad: 0.0,
+            heading_true_rad: Some(0.7),
+            phi_true_rad: Some(phi),
+        };
+        let mut cfg = NavConfig {
+            units,
+            biases_v: vec![0.0, 0.02, 0.0],
+            methods: vec![Method::LeastSquares],
+            initial_prior_rad: Some(0.7),
+        };
+        let good = &navigate(std::slice::from_ref(&o), &cfg)[0][0];
+        assert!(good.phi_err_rad.unwrap().abs() < 1e-12);
+        cfg.biases_v = vec![0.0; 3];
+        let bad = &navigate(std::slice::from_ref(&o), &cfg)[0][0];
+        assert!(bad.phi_err_rad.unwrap().abs() > 1e-3);
+    }
+
+    /// Night: the angle is computed but the heading is not, and the row says why.
+    #[test]
+    fn sun_below_horizon_is_flagged() {
+        let units = paper_units();
+        let o = Observation {
+            t_s: 0.0,
+            voltages_v: model_voltages(0.4, 0.5, &units),
+            sun_world: dir_from_zenith_azimuth(100f64.to_radians(), 1.0),
+            pitch_imu_rad: 0.0,
+            roll_imu_rad: 0.0,
+            heading_true_rad: Some(0.0),
+            phi_true_rad: Some(0.4),
+        };
+        let cfg = NavConfig {
+            units,
+            biases_v: vec![],
+            methods: vec![Method::LeastSquares],
+            initial_prior_rad: None,
+        };
+        let row = &navigate(&[o], &cfg)[0][0];
+        assert!(row.heading_rad.is_none());
+        assert!(row.note.contains("below the horizon"), "{}", row.note);
+    }
+
+    #[test]
+    fn stats_by_hand() {
+        let s = ErrorStats::of([Some(1.0), Some(-3.0), None, Some(2.0)]);
+        assert_eq!((s.n, s.n_missing), (3, 1));
+        assert_eq!(s.max_abs, 3.0);
+        assert!((s.mean - 0.0).abs() < 1e-15);
+        assert!((s.rms - (14.0f64 / 3.0).sqrt()).abs() < 1e-15);
+        assert!((s.std - s.rms).abs() < 1e-15);
+    }
+
+    #[test]
+    fn wraps() {
+        assert!((wrap_axis_err_rad(PI - 0.1) + 0.1).abs() < 1e-15);
+        assert!((wrap_heading_err_rad(TAU - 0.1) + 0.1).abs() < 1e-15);
+        assert_eq!(wrap_axis_err_rad(-PI / 2.0), -PI / 2.0);
+    }
+}
