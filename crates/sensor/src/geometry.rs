@@ -60,12 +60,10 @@ pub fn paper_layout_rad(n: usize) -> Vec<[f64; 2]> {
 
 /// Body -> world attitude from heading (azimuth of body x, clockwise from north), pitch and roll
 /// (module docs), all rad.
+/// Delegates to [`skypol_polar::attitude::from_heading_pitch_roll`] (one definition of the
+/// convention in the workspace).
 pub fn attitude_from_heading_pitch_roll(heading_rad: f64, pitch_rad: f64, roll_rad: f64) -> DQuat {
-    // A level sensor with heading psi has body x at azimuth psi: rotation about z by pi/2 - psi.
-    let yaw = DQuat::from_rotation_z(std::f64::consts::FRAC_PI_2 - heading_rad);
-    let pitch = DQuat::from_rotation_y(-pitch_rad);
-    let roll = DQuat::from_rotation_x(roll_rad);
-    (yaw * pitch * roll).normalize()
+    skypol_polar::attitude::from_heading_pitch_roll(heading_rad, pitch_rad, roll_rad).normalize()
 }
 
 /// Heading (azimuth of body x, clockwise from north, in `[0, 2 pi)`), rad.

@@ -8,10 +8,12 @@
 //! * `Ib1`, `Ib2`: input bias currents (datasheet 5 pA typ), subtracted from the inputs;
 //! * `e_conf`: log-conformity error. The datasheet gives only its peak, N = 0.01 % (5 decades,
 //!   1 nA-100 uA) and 0.06 % (7.5 decades), as a fraction of K times the decades spanned. ASSUMED
-//!   shape: each input's log transistor bows by `b(I) = 0.5 N K m sin(pi u)`,
+//!   shape: each input's log transistor bows by `b(I) = N K m sin(pi u)`,
 //!   `u = (log10 I - log10 1 nA) / m`, `m = 5` decades (zero at both ends of the 5-decade span,
-//!   peak `N K m / 2` in the middle; outside the span it continues the sine), and
-//!   `e_conf = b(I1) - b(I2)`, so the output error peaks at `N K m` and vanishes when I1 = I2.
+//!   peak `N K m` in the middle; outside the span it continues the sine), and
+//!   `e_conf = b(I1) - b(I2)`, so over the span the output error peaks at `N K m` (one input in
+//!   the middle, the other at an end: the datasheet's `+- N m` term, N as a fraction of the
+//!   `K m` volts the span covers) and vanishes when I1 = I2.
 //! * Input range 100 pA - 3.5 mA (SBOS243): inputs outside it are flagged under- or over-range
 //!   (the output is still computed, never NaN: effective inputs `I - Ib` below 1 fA are held at
 //!   1 fA).
@@ -83,7 +85,7 @@ impl Log104 {
         }
         let m = 5.0;
         let u = (i_a.log10() + 9.0) / m;
-        0.5 * self.log_conformity * SCALE_V_PER_DECADE * m * (std::f64::consts::PI * u).sin()
+        self.log_conformity * SCALE_V_PER_DECADE * m * (std::f64::consts::PI * u).sin()
     }
 
     /// Noise-free output (V) for input currents `i1_a`, `i2_a`, and the range status.

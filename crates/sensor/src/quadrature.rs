@@ -204,7 +204,7 @@ mod tests {
         assert!(x[1].abs() < 1e-15 && (x[2] - 0.6f64.sqrt()).abs() < 1e-15);
         assert!((w[1] - 8.0 / 9.0).abs() < 1e-14 && (w[2] - 5.0 / 9.0).abs() < 1e-14);
         let (x, w) = gauss_legendre(5);
-        let xs = [0.0, 0.538_469_310_105_683_1, 0.906_179_845_938_664_0];
+        let xs = [0.0, 0.538_469_310_105_683_1, 0.906_179_845_938_664];
         let ws = [0.568_888_888_888_888_9, 0.478_628_670_499_366_5, 0.236_926_885_056_189_1];
         for k in 0..3 {
             assert!((x[2 + k] - xs[k]).abs() < 1e-15, "node {k}");
@@ -232,18 +232,24 @@ mod tests {
 
     /// A linear-in-direction field L = 1 + a.v has the closed form over a hard cone about b:
     /// E = pi sin^2 f + (a.b) 2 pi (1 - cos^3 f)/3 (the perpendicular part cancels by symmetry).
-    /// The rule is exact for it already at small Q.
+    /// In `mu` the integrand is `mu (1 + c mu)`, degree 2, so the rule is exact from two
+    /// Gauss-Legendre rings on (Q >= 16; Q = 4 has a single ring, exact only to degree 1, and is
+    /// checked to be *not* exact, as the rule's degree predicts).
     #[test]
     fn linear_field_is_integrated_exactly() {
         let b = DVec3::new(0.2, -0.1, 1.0).normalize();
         let a = DVec3::new(0.3, 0.5, -0.4);
         let f = 12f64.to_radians();
         let expect = PI * f.sin().powi(2) + a.dot(b) * 2.0 * PI * (1.0 - f.cos().powi(3)) / 3.0;
-        for q in [4, 16, 64] {
+        let integrate = |q: usize| {
             let r = ConeRule::new(b, f, Aperture::HardCone, q);
-            let e: f64 = r.dirs.iter().zip(&r.weights_sr).map(|(v, w)| w * (1.0 + a.dot(*v))).sum();
+            r.dirs.iter().zip(&r.weights_sr).map(|(v, w)| w * (1.0 + a.dot(*v))).sum::<f64>()
+        };
+        for q in [16, 64, 256] {
+            let e = integrate(q);
             assert!((e - expect).abs() < 1e-14, "q = {q}: {e} vs {expect}");
         }
+        assert!((integrate(4) - expect).abs() > 1e-7, "one ring cannot integrate degree 2 in mu");
     }
 
     /// Convergence with Q for a field that no finite rule integrates exactly:

@@ -433,23 +433,29 @@ impl Sensor {
             let e = &ws.evals[k];
             let w = &self.rules[rule].weights_sr;
             let mut currents = [0.0; 2];
-            for j in 0..2 {
+            for (j, current_out) in currents.iter_mut().enumerate() {
                 let axis = q * self.axes_body[i][j];
-                let mut power = 0.0;
-                for r in 0..w.len() {
-                    let ax = axis.dot(e.basis_x[r]);
-                    let ay = axis.dot(e.basis_y[r]);
-                    let n2 = ax * ax + ay * ay;
-                    let (c2, s2) =
-                        if n2 > 0.0 { ((ax * ax - ay * ay) / n2, 2.0 * ax * ay / n2) } else { (0.0, 0.0) };
-                    power += w[r] * (e.a[r] + c2 * e.b1[r] + s2 * e.b2[r]);
-                }
+                let power: f64 = w
+                    .iter()
+                    .enumerate()
+                    .map(|(r, wr)| {
+                        let ax = axis.dot(e.basis_x[r]);
+                        let ay = axis.dot(e.basis_y[r]);
+                        let n2 = ax * ax + ay * ay;
+                        let (c2, s2) = if n2 > 0.0 {
+                            ((ax * ax - ay * ay) / n2, 2.0 * ax * ay / n2)
+                        } else {
+                            (0.0, 0.0)
+                        };
+                        wr * (e.a[r] + c2 * e.b1[r] + s2 * e.b2[r])
+                    })
+                    .sum();
                 let mut current = unit.gain[j] * pd.area_m2 * power + pd.dark_current_a;
                 if p.noise {
                     let z: f64 = StandardNormal.sample(rng);
                     current += pd.noise_std_a(current) * z;
                 }
-                currents[j] = current;
+                *current_out = current;
             }
             out.currents_a[i] = currents;
             let (mut v, status) = unit.log104.output_v(currents[0], currents[1]);
