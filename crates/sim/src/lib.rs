@@ -14,6 +14,7 @@ pub mod heading;
 pub mod io;
 pub mod navigate;
 pub mod protocol;
+pub mod report;
 pub mod reproduce;
 pub mod samples;
 pub mod scenario;
