@@ -174,6 +174,8 @@ pub struct ErrorStats {
     pub n_missing: usize,
     /// Largest absolute error.
     pub max_abs: f64,
+    /// 95th percentile of the absolute error (nearest rank).
+    pub p95_abs: f64,
     /// Mean error.
     pub mean: f64,
     /// Standard deviation (population).
@@ -185,31 +187,37 @@ pub struct ErrorStats {
 impl ErrorStats {
     /// Statistics of the `Some` values; `None` values are counted as missing.
     pub fn of(errors: impl IntoIterator<Item = Option<f64>>) -> Self {
-        let (mut n, mut missing, mut sum, mut sum2, mut max_abs) = (0usize, 0usize, 0.0, 0.0, 0.0f64);
+        let mut abs = Vec::new();
+        let (mut missing, mut sum, mut sum2) = (0usize, 0.0, 0.0);
         for e in errors {
             match e {
                 Some(x) if x.is_finite() => {
-                    n += 1;
                     sum += x;
                     sum2 += x * x;
-                    max_abs = max_abs.max(x.abs());
+                    abs.push(x.abs());
                 }
                 _ => missing += 1,
             }
         }
+        let n = abs.len();
         if n == 0 {
-            return Self {
-                n,
-                n_missing: missing,
-                max_abs: f64::NAN,
-                mean: f64::NAN,
-                std: f64::NAN,
-                rms: f64::NAN,
-            };
+            let nan = f64::NAN;
+            return Self { n, n_missing: missing, max_abs: nan, p95_abs: nan, mean: nan, std: nan, rms: nan };
         }
+        abs.sort_by(f64::total_cmp);
+        // Nearest rank: the smallest value with at least 95 % of the samples at or below it.
+        let rank = ((0.95 * n as f64).ceil() as usize).clamp(1, n);
         let mean = sum / n as f64;
         let var = (sum2 / n as f64 - mean * mean).max(0.0);
-        Self { n, n_missing: missing, max_abs, mean, std: var.sqrt(), rms: (sum2 / n as f64).sqrt() }
+        Self {
+            n,
+            n_missing: missing,
+            max_abs: abs[n - 1],
+            p95_abs: abs[rank - 1],
+            mean,
+            std: var.sqrt(),
+            rms: (sum2 / n as f64).sqrt(),
+        }
     }
 }
 
@@ -324,6 +332,9 @@ mod tests {
         let s = ErrorStats::of([Some(1.0), Some(-3.0), None, Some(2.0)]);
         assert_eq!((s.n, s.n_missing), (3, 1));
         assert_eq!(s.max_abs, 3.0);
+        assert_eq!(s.p95_abs, 3.0);
+        let many = ErrorStats::of((1..=100).map(|k| Some(k as f64)));
+        assert_eq!(many.p95_abs, 95.0);
         assert!((s.mean - 0.0).abs() < 1e-15);
         assert!((s.rms - (14.0f64 / 3.0).sqrt()).abs() < 1e-15);
         assert!((s.std - s.rms).abs() < 1e-15);

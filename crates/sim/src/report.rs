@@ -111,9 +111,9 @@ pub struct RunSummary {
 
 fn stat_cells(s: &ErrorStats) -> String {
     if s.n == 0 {
-        return "- | - | - | -".into();
+        return "- | - | - | - | -".into();
     }
-    format!("{:.3} | {:.3} | {:.3} | {:.3}", s.max_abs, s.mean, s.std, s.rms)
+    format!("{:.3} | {:.3} | {:.3} | {:.3} | {:.3}", s.max_abs, s.p95_abs, s.mean, s.std, s.rms)
 }
 
 /// `report.md`: the summary as a short human-readable report.
@@ -128,7 +128,7 @@ pub fn report_markdown(s: &RunSummary) -> String {
         out.push_str(&format!("Calibration: {}\n\n", s.calibration));
     }
     out.push_str("## Angle of polarization error (deg)\n\n");
-    out.push_str("| method | n | flagged | max abs | mean | std | rms |\n|---|---|---|---|---|---|---|\n");
+    out.push_str("| method | n | flagged | max abs | p95 abs | mean | std | rms |\n|---|---|---|---|---|---|---|---|\n");
     for m in &s.methods {
         out.push_str(&format!(
             "| {} | {} | {} | {} |\n",
@@ -140,7 +140,7 @@ pub fn report_markdown(s: &RunSummary) -> String {
     }
     out.push_str("\n## Heading error (deg)\n\n");
     out.push_str(
-        "| method | n | flagged | ambiguous | weak | max abs | mean | std | rms |\n|---|---|---|---|---|---|---|---|---|\n",
+        "| method | n | flagged | ambiguous | weak | max abs | p95 abs | mean | std | rms |\n|---|---|---|---|---|---|---|---|---|---|\n",
     );
     for m in &s.methods {
         out.push_str(&format!(
