@@ -46,11 +46,14 @@ pub enum CalibError {
         /// Iterations so far.
         history: Vec<IterationRecord>,
     },
-    /// The indicator rose from one iteration to the next (Gauss-Newton diverging).
-    #[error("iteration {iteration}: the indicator rose from {previous:.6e} to {current:.6e}: diverging{}", fmt_history(.history))]
+    /// The indicator (or the angle residual) rose from one iteration to the next (Gauss-Newton
+    /// diverging).
+    #[error("iteration {iteration}: the {quantity} rose from {previous:.6e} to {current:.6e}: diverging{}", fmt_history(.history))]
     IndicatorRising {
         /// Iteration at which it happened.
         iteration: usize,
+        /// Which quantity rose.
+        quantity: String,
         /// Indicator before.
         previous: f64,
         /// Indicator now.

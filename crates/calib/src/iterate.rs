@@ -26,11 +26,22 @@
 //!
 //! ## Stopping (Figure 4, made explicit)
 //!
-//! Stop with success when `e < threshold`, or when the iteration is stationary (relative change
-//! of `e` below `stationary_rel`, or the largest step component below `min_step`). Failure (an
-//! error with the history): the indicator rising by more than `rise_rel` (above `floor`), a
-//! singular or ill-conditioned `H^T H` (scaled condition number above `max_condition`), or the
-//! iteration limit. `fixed_iterations = Some(n)` runs exactly `n` iterations (the paper's Table 2),
+//! Stop with success when `e < threshold`, or when the iteration is stationary: relative change
+//! of `e` below `stationary_rel`, the largest step component below `min_step`, or every step
+//! component below `step_se_rel` times that parameter's standard error (with noisy data the
+//! iteration has then converged far inside the statistical uncertainty). Failure (an error with
+//! the history): for Gauss-Newton, the indicator rising by more than `rise_rel` or the RMS angle
+//! residual rising by more than `rise_rel_angle` (either above `floor`); a singular or
+//! ill-conditioned `H^T H` (scaled condition number above `max_condition`); or the iteration
+//! limit.
+//!
+//! Why `rise_rel` is 100 % and not 0: a Gauss-Newton step minimises the angle residuals `|Z|^2`
+//! only; the voltage half of the indicator is not minimised and, with noisy data, can grow from
+//! one iteration to the next while `|Z|` falls (seen with 1 mV noise, 10 samples at 21
+//! positions: +0.2 % to +37 % between iterations 1 and 2, where the first step from zero lands
+//! by chance on a small voltage residual). The angle residual itself must not rise
+//! (`rise_rel_angle` 1e-6): that is the test of divergence that matters; the indicator check
+//! only catches a blow-up. `fixed_iterations = Some(n)` runs exactly `n` iterations (the paper's Table 2),
 //! still failing on a rising indicator or a singular `H`.
 
 use nalgebra::{DMatrix, DVector};
@@ -38,6 +49,10 @@ use nalgebra::{DMatrix, DVector};
 use crate::error::CalibError;
 use crate::lsangle::{ideal_voltage, ls_angle_with_jacobian, wrap_axis_rad};
 use crate::params::{CalibData, CalibParams};
+
+/// Largest degree of polarization used in the voltage indicator (eq. 2 is undefined at d >= 1,
+/// which the LS degree can reach with wrong parameters).
+const MAX_MODEL_DEGREE: f64 = 0.999;
 
 /// Which iteration.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -62,9 +77,14 @@ pub struct CalibConfig {
     pub stationary_rel: f64,
     /// Success when the largest step component (rad or V) is below this.
     pub min_step: f64,
-    /// Failure when the indicator rises by more than this fraction...
+    /// Success when every step component is below this fraction of its standard error.
+    pub step_se_rel: f64,
+    /// Gauss-Newton failure when the indicator rises by more than this fraction...
     pub rise_rel: f64,
-    /// ...and the previous indicator was above this (round-off level).
+    /// ...or the RMS angle residual (what a Gauss-Newton step minimises) by more than this
+    /// fraction...
+    pub rise_rel_angle: f64,
+    /// ...and the previous value was above this (round-off level).
     pub floor: f64,
     /// Failure when the scaled condition number of `H^T H` exceeds this.
     pub max_condition: f64,
@@ -86,8 +106,10 @@ impl Default for CalibConfig {
             threshold: 1e-12,
             stationary_rel: 1e-9,
             min_step: 1e-13,
-            rise_rel: 1e-6,
-            floor: 1e-14,
+            step_se_rel: 1e-4,
+            rise_rel: 1.0,
+            rise_rel_angle: 1e-6,
+            floor: 1e-12,
             max_condition: 1e12,
             fixed_iterations: None,
             w1: 0.5,
@@ -206,9 +228,11 @@ fn evaluate(data: &CalibData, nominal_rad: &[[f64; 2]], p: &CalibParams) -> Resu
             }
         }
         ssr += z * z;
-        // eq. 32: predicted minus measured voltages at the known input angle
+        // eq. 32: predicted minus measured voltages at the known input angle. Far from the
+        // solution the LS degree can exceed 1, where eq. 2 is undefined: clamp it.
+        let d_model = s.d.min(MAX_MODEL_DEGREE);
         for i in 0..nu {
-            let e = ideal_voltage(phi_in, s.d, alphas[i][0], alphas[i][1]) + p.biases_v[i] - raw[i];
+            let e = ideal_voltage(phi_in, d_model, alphas[i][0], alphas[i][1]) + p.biases_v[i] - raw[i];
             ssv += e * e;
         }
     }
@@ -228,7 +252,7 @@ fn evaluate(data: &CalibData, nominal_rad: &[[f64; 2]], p: &CalibParams) -> Resu
 fn scaled_condition(m: &DMatrix<f64>) -> f64 {
     let n = m.nrows();
     let d: Vec<f64> = (0..n).map(|i| m[(i, i)]).collect();
-    if d.iter().any(|x| !(*x > 0.0)) {
+    if d.iter().any(|x| x.is_nan() || *x <= 0.0) {
         return f64::INFINITY;
     }
     let s = DMatrix::from_fn(n, n, |i, j| m[(i, j)] / (d[i] * d[j]).sqrt());
@@ -297,6 +321,7 @@ pub fn calibrate(
     let mut history: Vec<IterationRecord> = Vec::new();
     let mut lambda = 1e-3;
     let mut last_step = f64::INFINITY;
+    let mut last_step_se = f64::INFINITY;
     let mut ev = match evaluate(data, nominal_rad, &p) {
         Ok(e) => e,
         Err(row) => return Err(CalibError::Degenerate { iteration: 0, row, history }),
@@ -321,16 +346,25 @@ pub fn calibrate(
         });
         if j > 0 {
             let prev = history[j - 1].indicator;
-            if cfg.method == Method::GaussNewton
-                && indicator > prev * (1.0 + cfg.rise_rel)
-                && prev > cfg.floor
-            {
-                return Err(CalibError::IndicatorRising {
-                    iteration: j,
-                    previous: prev,
-                    current: indicator,
-                    history,
-                });
+            let prev_rms = history[j - 1].angle_rms_rad;
+            let rms = history[j].angle_rms_rad;
+            if cfg.method == Method::GaussNewton {
+                let rising = if indicator > prev * (1.0 + cfg.rise_rel) && prev > cfg.floor {
+                    Some(("indicator e (eq. 33)", prev, indicator))
+                } else if rms > prev_rms * (1.0 + cfg.rise_rel_angle) && prev_rms > cfg.floor {
+                    Some(("RMS angle residual |Z| / sqrt(N) (rad)", prev_rms, rms))
+                } else {
+                    None
+                };
+                if let Some((quantity, previous, current)) = rising {
+                    return Err(CalibError::IndicatorRising {
+                        iteration: j,
+                        quantity: quantity.to_string(),
+                        previous,
+                        current,
+                        history,
+                    });
+                }
             }
             match cfg.fixed_iterations {
                 Some(f) if j >= f => {
@@ -347,7 +381,10 @@ pub fn calibrate(
                     if indicator < cfg.threshold {
                         return Ok(finish(p, history, StopReason::Threshold, data.len(), n_distinct_angles));
                     }
-                    if (indicator - prev).abs() <= cfg.stationary_rel * prev || last_step < cfg.min_step {
+                    if (indicator - prev).abs() <= cfg.stationary_rel * prev
+                        || last_step < cfg.min_step
+                        || last_step_se < cfg.step_se_rel
+                    {
                         return Ok(finish(p, history, StopReason::Stationary, data.len(), n_distinct_angles));
                     }
                 }
@@ -363,6 +400,7 @@ pub fn calibrate(
             Method::GaussNewton => {
                 let step = chol.solve(&ev.rhs);
                 last_step = step.amax();
+                last_step_se = step_over_se(&step, &history[j].covariance);
                 p = apply_step(&p, &step);
                 ev = match evaluate(data, nominal_rad, &p) {
                     Ok(e) => e,
@@ -385,6 +423,7 @@ pub fn calibrate(
                     match evaluate(data, nominal_rad, &trial) {
                         Ok(e) if e.ssr < ev.ssr => {
                             last_step = step.amax();
+                            last_step_se = step_over_se(&step, &history[j].covariance);
                             p = trial;
                             ev = e;
                             lambda = (lambda / 10.0).max(1e-12);
@@ -403,6 +442,14 @@ pub fn calibrate(
         }
     }
     Err(CalibError::NotConverged { iterations: max_it, history })
+}
+
+/// Largest `|step_a| / se_a` (infinite when a standard error is zero).
+fn step_over_se(step: &DVector<f64>, cov: &DMatrix<f64>) -> f64 {
+    (0..step.len()).fold(0.0f64, |m, a| {
+        let se = cov[(a, a)].max(0.0).sqrt();
+        m.max(if se > 0.0 { step[a].abs() / se } else { f64::INFINITY })
+    })
 }
 
 fn apply_step(p: &CalibParams, step: &DVector<f64>) -> CalibParams {

@@ -5,8 +5,9 @@
 //!
 //! Training pairs `(phi~_k, e_k)`: `phi~_k` the LS angle of the raw measurement with the nominal
 //! installation angles and no bias correction; `e_k = wrap(phi~_k - phi^_0 - Delta phi_k)`, where
-//! the unknown reference `phi^_0` is the circular mean (on the doubled angle) of
-//! `phi~_k - Delta phi_k`, so the errors have zero mean on the turntable. The regression is
+//! the reference `phi^_0` is the known input angle at zero rotation if given, else the circular
+//! mean (on the doubled angle) of `phi~_k - Delta phi_k`, so the errors have zero mean on the
+//! turntable. The regression is
 //! `e(phi) = sum_k beta_k K(phi, phi_k) + c` with an RBF kernel on the doubled angle, which
 //! respects the 180 deg period: `K(x, z) = exp(-(2 - 2 cos 2(x - z)) / sigma^2)`.
 //! Suykens' linear system: `[[0, 1^T], [1, K + I / gamma]] [c; beta] = [0; e]`, solved with one
@@ -32,11 +33,16 @@ pub struct LsSvmConfig {
     pub sigma: f64,
     /// Largest training set (thinned by stride above this).
     pub max_train: usize,
+    /// Known input angle of polarization at zero rotation (body frame), radians. `None`: unknown,
+    /// the circular mean of `phi~_k - Delta phi_k` is used, so the learnt errors have zero mean
+    /// and any common angle offset of the sensor stays uncorrected (a turntable alone cannot
+    /// observe it; the iterative LS calibration can, through `eps_11 = 0`).
+    pub phi0_rad: Option<f64>,
 }
 
 impl Default for LsSvmConfig {
     fn default() -> Self {
-        Self { gamma: 1e6, sigma: 0.5, max_train: 2000 }
+        Self { gamma: 1e6, sigma: 0.5, max_train: 2000, phi0_rad: None }
     }
 }
 
@@ -79,8 +85,17 @@ impl LsSvm {
             x.push(s.phi_rad);
             rel.push(s.phi_rad - data.rotations_rad[k]);
         }
-        let (sn, cs) = rel.iter().fold((0.0, 0.0), |(a, b), r| (a + (2.0 * r).sin(), b + (2.0 * r).cos()));
-        let phi0_rad = 0.5 * sn.atan2(cs);
+        let phi0_rad = match cfg.phi0_rad {
+            Some(p) if p.is_finite() => p,
+            Some(p) => {
+                return Err(CalibError::NonFinite { row: 0, what: format!("LS-SVM reference angle {p}") });
+            }
+            None => {
+                let (sn, cs) =
+                    rel.iter().fold((0.0, 0.0), |(a, b), r| (a + (2.0 * r).sin(), b + (2.0 * r).cos()));
+                0.5 * sn.atan2(cs)
+            }
+        };
         let e: Vec<f64> = rel.iter().map(|r| wrap_axis_rad(r - phi0_rad)).collect();
         let n = x.len();
         let m = DMatrix::from_fn(n, n, |i, j| {
