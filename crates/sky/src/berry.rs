@@ -7,8 +7,9 @@
 //!
 //! * Babinet point (above the sun) zeta_Bab = tan((theta_s - d_bab)/2) e^{i phi_s},
 //!   Brewster point (below it) zeta_Brew = tan((theta_s + d_brew)/2) e^{i phi_s};
-//!   Arago point zeta_Ar = -1/conj(zeta_Brew) and the fourth, zeta_4 = -1/conj(zeta_Bab), their
-//!   antipodes' counterparts below the horizon.
+//!   Arago point zeta_Ar = -1/conj(zeta_Brew) (the antipode of the Brewster point: above the
+//!   anti-sun) and the fourth, zeta_4 = -1/conj(zeta_Bab) (the antipode of the Babinet point,
+//!   below the horizon while the sun is up).
 //! * w = -4 (zeta - zeta_Bab)(zeta - zeta_Brew)(zeta - zeta_Ar)(zeta - zeta_4)
 //!   / ((1 + |zeta|^2)^2 |zeta_Bab - zeta_4| |zeta_Brew - zeta_Ar|).
 //! * Berry et al. write the model with one separation delta: d_bab = d_brew = delta/2. **Decision:**
@@ -21,15 +22,20 @@
 //!   rho = 0 and the depolarized Rayleigh DoP f s^2 / (1 + f c^2) as delta -> 0, so that Berry
 //!   and [`crate::RayleighSky`] agree in that limit for any rho. |w| is clamped to [0, 1].
 //! * AoP: the e-vector's doubled chart angle is arg(w e^{-2 i phi_s}) (PHYSICS.md; the
-//!   e^{-2 i phi_s} undoes the rotation of the four factors when the sun's azimuth turns). The
-//!   sign and reference were fixed by the test `berry_tends_to_rayleigh`, which checks that as
-//!   delta -> 0 the 3-D e-vector equals the Rayleigh one (parallel to sun x view) everywhere.
+//!   e^{-2 i phi_s} undoes the rotation of the four factors when the sun's azimuth turns).
 //!   Relative to the local meridian (the direction toward the chart origin, -zeta/|zeta|) the
-//!   doubled angle is arg(W) - 2 arg(-zeta); the stereographic chart (north real, east
-//!   imaginary, seen from below) is mirror-imaged with respect to the Stokes basis (x = meridian,
-//!   y = k x x, k = -view), so the Stokes doubled angle is its negative:
-//!   S1 + i S2 = S0 DoP conj(W zeta_bar^2 / |zeta|^2) / |W|, with zeta_bar = conj(zeta).
+//!   doubled angle is arg(W) - 2 arg(-zeta) = arg(W zeta_bar^2), W = w e^{-2 i phi_s},
+//!   zeta_bar = conj(zeta). The chart keeps the orientation of the Stokes basis (x = meridian,
+//!   y = k x x, k = -view: at the zenith x = north = real axis, y = east = imaginary axis), so
+//!   S1 + i S2 = S0 DoP W zeta_bar^2 / (|zeta|^2 |W|), and at the zenith (basis north)
+//!   S0 DoP W / |W|. The sign is fixed by the test `berry_tends_to_rayleigh`: as delta -> 0 the
+//!   full Stokes vectors equal the Rayleigh ones (e-vector parallel to sun x view) everywhere.
+//!   (The recovered implementation conjugated this, mirroring the AoP about the meridian; the
+//!   restored test caught it.)
 //! * Radiance: the single-scatter radiance shared with [`crate::RayleighSky`].
+//! * Night and below the horizon: as [`crate::RayleighSky`], zeros (never NaN) with the
+//!   meridian basis; [`BerrySky::sun_is_up`] flags night. [`BerrySky::w_abs`] gives the pattern on
+//!   the whole sphere (to locate the neutral points, two of which are below the horizon).
 
 use std::f64::consts::FRAC_PI_2;
 
@@ -247,6 +253,27 @@ impl BerrySky {
         Frame { pts: [bab, brew, ar, fourth], k: rot.scale(-4.0 / denom) }
     }
 
+    /// The chart coordinate zeta of `v` and Berry's w there (with the e^{-2 i phi_s} factor).
+    #[inline(always)]
+    fn chart_w(fr: &Frame, v: DVec3) -> (C, C) {
+        let inv_1pz = 1.0 / (1.0 + v.z);
+        let z = C::new(v.y * inv_1pz, v.x * inv_1pz);
+        let prod = z.sub(fr.pts[0]).mul(z.sub(fr.pts[1])).mul(z.sub(fr.pts[2]).mul(z.sub(fr.pts[3])));
+        let inv_d = 1.0 / (1.0 + z.norm2());
+        (z, fr.k.mul(prod).scale(inv_d * inv_d))
+    }
+
+    /// Berry et al.'s |w| (clamped to [0, 1]) for the view `view_world` (unit) at `t_unix_s`, on
+    /// the whole sphere: also below the horizon and at night, where [`LightField::eval`] returns
+    /// no light. It is 0 exactly at the four neutral points and sin^2 gamma in the Rayleigh limit;
+    /// the model DoP is `d_max f |w| / (1 + f (1 - |w|))`. Views within 1e-6 rad of the nadir
+    /// (the chart's point at infinity) are evaluated 1e-6 rad away from it.
+    pub fn w_abs(&self, t_unix_s: f64, view_world: DVec3) -> f64 {
+        let fr = self.frame(self.sun.dir_at(t_unix_s));
+        let v = if 1.0 + view_world.z < 5e-13 { DVec3::new(1e-6, 0.0, -1.0).normalize() } else { view_world };
+        Self::chart_w(&fr, v).1.abs().min(1.0)
+    }
+
     /// One direction; `band_e` as in the Rayleigh sky.
     #[inline(always)]
     fn kernel(
@@ -262,21 +289,17 @@ impl BerrySky {
             out.fill(DVec4::ZERO);
             return meridian_basis(v);
         }
-        let inv_1pz = 1.0 / (1.0 + vz);
-        let z = C::new(v.y * inv_1pz, v.x * inv_1pz);
+        let (z, w) = Self::chart_w(fr, v);
         let zn = z.norm2();
-        let prod = z.sub(fr.pts[0]).mul(z.sub(fr.pts[1])).mul(z.sub(fr.pts[2]).mul(z.sub(fr.pts[3])));
-        let inv_d = 1.0 / (1.0 + zn);
-        let w = fr.k.mul(prod).scale(inv_d * inv_d);
         let w_abs = w.norm2().sqrt().min(1.0);
         let q = v.x * v.x + v.y * v.y;
         // Doubled angle relative to the meridian, mirrored into the Stokes basis.
         let (basis, rel) = if q > crate::sky_rayleigh::ZENITH_Q {
             let basis = DVec3::new(-v.x * vz, -v.y * vz, q) * (1.0 / q).sqrt();
             let zb = z.conj();
-            (basis, w.mul(zb.mul(zb)).scale(1.0 / zn).conj())
+            (basis, w.mul(zb.mul(zb)).scale(1.0 / zn))
         } else {
-            (DVec3::Y, w.conj())
+            (DVec3::Y, w)
         };
         let f = self.rad.phase.f();
         // S0 DoP / |w| = S0 d_max f / (1 + f (1 - |w|)); rel has modulus |w|.
@@ -327,3 +350,7 @@ impl LightField for BerrySky {
         }
     }
 }
+
+#[cfg(test)]
+#[path = "berry_tests.rs"]
+mod tests;

@@ -159,3 +159,7 @@ impl LightField for RayleighSky {
         }
     }
 }
+
+#[cfg(test)]
+#[path = "sky_rayleigh_tests.rs"]
+pub(crate) mod tests;

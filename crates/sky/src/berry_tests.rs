@@ -1,0 +1,285 @@
+//! Tests of [`BerrySky`]: the neutral points, the published test values of PHYSICS.md, and the
+//! Rayleigh limit of Berry, Dennis & Lee (2004) as the separation goes to 0.
+
+use glam::{DVec3, DVec4};
+use proptest::prelude::*;
+use skypol_polar::{LightField, SpectralBands, Stokes, StokesBatch, dir_from_zenith_azimuth};
+
+use super::*;
+use crate::rayleigh::RHO_AIR_BODHAINE_1999;
+use crate::sky_rayleigh::tests::{sky_with as rayleigh_with, stokes_of};
+
+fn berry_with(
+    sun_zenith_deg: f64,
+    sun_azimuth_deg: f64,
+    d_max: f64,
+    rho: f64,
+    separation: NeutralPointSeparation,
+    bands: SpectralBands,
+) -> BerrySky {
+    let site = Site::new(0.5, 0.2, 0.0, 1013.25, 15.0).unwrap();
+    let sun = SunPosition::new(sun_zenith_deg.to_radians(), sun_azimuth_deg.to_radians()).unwrap();
+    let params = SkyParams { d_max, rho, pressure_hpa: None, albedo: 1.0 };
+    BerrySky::new(site, sun.into(), bands, params, separation).unwrap()
+}
+
+fn berry(sun_zenith_deg: f64, sun_azimuth_deg: f64, sep_deg: f64) -> BerrySky {
+    berry_with(
+        sun_zenith_deg,
+        sun_azimuth_deg,
+        0.75,
+        RHO_AIR_BODHAINE_1999,
+        NeutralPointSeparation::Fixed(sep_deg.to_radians()),
+        SpectralBands::single(550.0).unwrap(),
+    )
+}
+
+fn dir(zenith_deg: f64, azimuth_deg: f64) -> DVec3 {
+    dir_from_zenith_azimuth(zenith_deg.to_radians(), azimuth_deg.to_radians())
+}
+
+fn angle_deg(a: DVec3, b: DVec3) -> f64 {
+    a.cross(b).length().atan2(a.dot(b)).to_degrees()
+}
+
+/// A spread of upper-hemisphere views (deterministic).
+fn views() -> Vec<DVec3> {
+    (0..400)
+        .map(|i| {
+            let zen = 1.0 + (i as f64 * 0.618_034).rem_euclid(1.0) * 88.0;
+            dir(zen, i as f64 * 13.7)
+        })
+        .chain([DVec3::Z])
+        .collect()
+}
+
+/// PHYSICS.md test values (from Berry, Dennis & Lee 2004's formulas): sun elevation 30 deg,
+/// azimuth 180, delta = 30 deg, rho = 0: |w| = 0 at zenith angles 45 and 75 deg (azimuth 180);
+/// DoP / d_max at the zenith 0.518618 (Rayleigh: 0.6).
+#[test]
+fn physics_md_test_values() {
+    let sep = NeutralPointSeparation::Fixed(30f64.to_radians());
+    let b = berry_with(60.0, 180.0, 1.0, 0.0, sep, SpectralBands::single(500.0).unwrap());
+    assert!(b.w_abs(0.0, dir(45.0, 180.0)) < 1e-12);
+    assert!(b.w_abs(0.0, dir(75.0, 180.0)) < 1e-12);
+    assert!(stokes_of(&b, 0.0, dir(45.0, 180.0)).dolp() < 1e-12);
+    let zenith = stokes_of(&b, 0.0, DVec3::Z).dolp();
+    assert!((zenith - 0.518618).abs() < 1e-6, "{zenith}");
+    let r = rayleigh_with(60.0, 180.0, 1.0, 0.0, SpectralBands::single(500.0).unwrap());
+    assert!((stokes_of(&r, 0.0, DVec3::Z).dolp() - 0.6).abs() < 1e-12);
+}
+
+/// The four singularities (Babinet, Brewster, Arago and the fourth point) have |w| = 0, the ones
+/// above the horizon have DoP 0 in the light field, and they sit where the parameters put them:
+/// Babinet `d_bab` above the sun, Brewster `d_brew` below it, Arago `d_brew` above the anti-sun
+/// (the antipode of Brewster's point), the fourth the antipode of Babinet's.
+#[test]
+fn four_neutral_points_have_zero_dop_and_sit_where_the_parameter_says() {
+    let cases = [
+        (60.0, 180.0, NeutralPointSeparation::Fixed(30f64.to_radians())),
+        (80.0, 75.0, NeutralPointSeparation::Fixed(40f64.to_radians())),
+        (
+            70.0,
+            300.0,
+            NeutralPointSeparation::Offsets {
+                babinet_rad: 15f64.to_radians(),
+                brewster_rad: 25f64.to_radians(),
+            },
+        ),
+        (65.0, 10.0, NeutralPointSeparation::Pan2023),
+        (86.0, 222.0, NeutralPointSeparation::Pan2023),
+    ];
+    for (sz, sa, sep) in cases {
+        let b = berry_with(sz, sa, 0.75, RHO_AIR_BODHAINE_1999, sep, SpectralBands::single(550.0).unwrap());
+        let sun = b.sun_at(0.0).dir_world();
+        let (d_bab, d_brew) = sep.offsets_rad(b.sun_at(0.0).elevation_rad());
+        let pts = b.neutral_points(0.0);
+        let [bab, brew, ar, fourth] = pts;
+        assert!((angle_deg(sun, bab) - d_bab.to_degrees()).abs() < 1e-9, "{sz} {sa}");
+        assert!((angle_deg(sun, brew) - d_brew.to_degrees()).abs() < 1e-9);
+        assert!(bab.z > sun.z && brew.z < sun.z, "Babinet above, Brewster below the sun");
+        assert!((ar + brew).length() < 1e-9 && (fourth + bab).length() < 1e-9);
+        assert!((angle_deg(-sun, ar) - d_brew.to_degrees()).abs() < 1e-9);
+        let mut above = 0;
+        for p in pts {
+            assert!((p.length() - 1.0).abs() < 1e-12);
+            assert!(b.w_abs(0.0, p) < 1e-9, "|w| at {p}: {}", b.w_abs(0.0, p));
+            if p.z > 1e-6 {
+                above += 1;
+                assert!(stokes_of(&b, 0.0, p).dolp() < 1e-8);
+            }
+        }
+        assert!(above >= 2, "sun zenith {sz}: {above} neutral points above the horizon");
+        // Away from the points the sky is polarized: 90 deg from the sun, in the solar vertical
+        // (with Pan et al.'s wide separation at h_s = 25 deg about 0.29 for d_max = 0.75).
+        let v = dir(sz - 90.0, sa);
+        let dop90 = stokes_of(&b, 0.0, v).dolp();
+        assert!(dop90 > 0.2, "sun {sz}/{sa}: DoP 90 deg from the sun {dop90}");
+    }
+    // With a low sun (zenith 80, delta 40) the Arago point is up: zenith angle 80 deg on the
+    // anti-solar side.
+    let b = berry(80.0, 75.0, 40.0);
+    let ar = b.neutral_points(0.0)[2];
+    assert!((angle_deg(ar, dir(80.0, 255.0))).abs() < 1e-9);
+}
+
+/// Berry -> Rayleigh as the separation -> 0 (Berry, Dennis & Lee 2004, sec. 3: the two
+/// singularities of index +1/2 merge into the index-1 sun point, |w| -> sin^2 gamma): the full
+/// Stokes vectors (same local-meridian basis) agree, for rho = 0 and for air, and the difference
+/// shrinks with the separation. This also fixes the sign of the AoP: the e-vector is parallel to
+/// sun x view.
+#[test]
+fn berry_tends_to_rayleigh() {
+    let bands = SpectralBands::uniform(420.0, 680.0, 3).unwrap();
+    for rho in [0.0, RHO_AIR_BODHAINE_1999] {
+        for (sz, sa) in [(30.0, 0.0), (55.0, 130.0), (75.0, 250.0), (5.0, 333.0)] {
+            let r = rayleigh_with(sz, sa, 0.8, rho, bands.clone());
+            let mut prev_err = f64::INFINITY;
+            for sep_deg in [10.0, 1.0, 0.1, 1e-4] {
+                let sep = NeutralPointSeparation::Fixed(f64::to_radians(sep_deg));
+                let b = berry_with(sz, sa, 0.8, rho, sep, bands.clone());
+                let mut err: f64 = 0.0;
+                let (mut sb, mut sr) = ([DVec4::ZERO; 3], [DVec4::ZERO; 3]);
+                for v in views() {
+                    let xb = b.eval(0.0, v, &mut sb);
+                    let xr = r.eval(0.0, v, &mut sr);
+                    assert!((xb - xr).length() < 1e-15, "same basis");
+                    for (p, q) in sb.iter().zip(&sr) {
+                        // Radiance is the same model's, whatever the separation.
+                        assert!((p.x - q.x).abs() <= 1e-14 * q.x);
+                        err = err.max((*p - *q).abs().max_element() / q.x);
+                    }
+                }
+                assert!(err < prev_err, "rho {rho} sun {sz}/{sa}: sep {sep_deg}: {err} >= {prev_err}");
+                prev_err = err;
+            }
+            assert!(prev_err < 1e-5, "rho {rho} sun {sz}/{sa}: {prev_err}");
+        }
+    }
+}
+
+/// The e-vector pattern keeps Rayleigh's handedness also at a finite separation, far from the
+/// neutral points: 90 deg from the sun the Berry e-vector is within a few degrees of sun x view.
+#[test]
+fn e_vector_close_to_rayleigh_far_from_the_neutral_points() {
+    let b = berry(50.0, 120.0, 40.0);
+    let sun = b.sun_at(0.0).dir_world();
+    for az in [0.0, 45.0, 200.0, 300.0] {
+        let v = sun.cross(dir(90.0, az)).normalize();
+        let v = if v.z < 0.0 { -v } else { v };
+        let e = stokes_of(&b, 0.0, v).e_vector();
+        let sxv = sun.cross(v).normalize();
+        let off = angle_deg(e, sxv).min(180.0 - angle_deg(e, sxv));
+        assert!(off < 8.0, "az {az}: {off} deg");
+    }
+}
+
+/// Reflection in the solar vertical plane: S0, S1 unchanged, S2 changes sign.
+#[test]
+fn symmetric_about_the_solar_meridian() {
+    let (sz, sa) = (65.0, 40.0);
+    let b = berry(sz, sa, 40.0);
+    for (zen, daz) in [(20.0, 10.0), (45.0, 60.0), (70.0, 100.0), (85.0, 170.0), (5.0, 90.0)] {
+        let p = stokes_of(&b, 0.0, dir(zen, sa + daz));
+        let q = stokes_of(&b, 0.0, dir(zen, sa - daz));
+        let tol = 1e-11 * p.s.x;
+        assert!((p.s.x - q.s.x).abs() < tol && (p.s.y - q.s.y).abs() < tol, "{p:?} {q:?}");
+        assert!((p.s.z + q.s.z).abs() < tol, "{p:?} {q:?}");
+        assert!(p.s.z.abs() > 1e-6 * p.s.x);
+    }
+}
+
+/// Pan et al. (2023) offsets by hand: h_s = 30 deg -> Babinet 42.53 - 16.8 = 25.73 deg,
+/// Brewster 56.84 - 7.5 = 49.34 deg; h_s = 10 -> 36.93, 42.24 deg; clamped outside 0-64 deg.
+/// Equal offsets are Berry's single separation.
+#[test]
+fn separation_variants() {
+    let pan = NeutralPointSeparation::Pan2023;
+    let (b, r) = pan.offsets_rad(30f64.to_radians());
+    assert!((b.to_degrees() - 25.73).abs() < 1e-9 && (r.to_degrees() - 49.34).abs() < 1e-9);
+    let (b, r) = pan.offsets_rad(10f64.to_radians());
+    assert!((b.to_degrees() - 36.93).abs() < 1e-9 && (r.to_degrees() - 42.24).abs() < 1e-9);
+    assert_eq!(pan.offsets_rad(80f64.to_radians()), pan.offsets_rad(64f64.to_radians()));
+    assert_eq!(pan.offsets_rad(-0.1), pan.offsets_rad(0.0));
+    let d = 0.6;
+    let fixed = berry_with(
+        50.0,
+        10.0,
+        0.7,
+        0.0279,
+        NeutralPointSeparation::Fixed(d),
+        SpectralBands::single(600.0).unwrap(),
+    );
+    let offs = berry_with(
+        50.0,
+        10.0,
+        0.7,
+        0.0279,
+        NeutralPointSeparation::Offsets { babinet_rad: d / 2.0, brewster_rad: d / 2.0 },
+        SpectralBands::single(600.0).unwrap(),
+    );
+    for v in views().into_iter().take(50) {
+        assert_eq!(stokes_of(&fixed, 0.0, v).s, stokes_of(&offs, 0.0, v).s);
+    }
+    assert!(matches!(
+        NeutralPointSeparation::Fixed(3.0).validate(),
+        Err(SkyError::OutOfRange { name: "neutral_point_separation_rad", .. })
+    ));
+    assert!(NeutralPointSeparation::Offsets { babinet_rad: 0.1, brewster_rad: f64::NAN }.validate().is_err());
+}
+
+/// Night: the sun below the horizon gives zeros (never NaN) and `sun_is_up` says so; views
+/// below the horizon give zeros.
+#[test]
+fn night_is_zero_and_flagged() {
+    let night = berry(97.0, 300.0, 40.0);
+    assert!(!night.sun_is_up(0.0));
+    let mut batch = StokesBatch::default();
+    let vs = views();
+    night.eval_batch(0.0, &vs, &mut batch);
+    assert!(batch.s.iter().all(|s| *s == DVec4::ZERO));
+    assert!(batch.basis_x.iter().all(|x| x.is_finite()));
+    let day = berry(40.0, 300.0, 40.0);
+    assert!(day.sun_is_up(0.0));
+    assert_eq!(stokes_of(&day, 0.0, dir(100.0, 10.0)).s, DVec4::ZERO);
+    // The pattern itself is defined on the whole sphere (for locating the points).
+    assert!(night.w_abs(0.0, -DVec3::Z).is_finite());
+}
+
+/// The batch path equals single evaluations.
+#[test]
+fn batch_equals_single_evaluations() {
+    let bands = SpectralBands::uniform(400.0, 950.0, 55).unwrap();
+    let b = berry_with(58.0, 200.0, 0.7, 0.0279, NeutralPointSeparation::Pan2023, bands);
+    let vs = views();
+    let mut batch = StokesBatch::default();
+    b.eval_batch(0.0, &vs, &mut batch);
+    let mut one = vec![DVec4::ZERO; 55];
+    for (i, v) in vs.iter().enumerate() {
+        let x = b.eval(0.0, *v, &mut one);
+        assert!((x - batch.basis_x[i]).length() < 1e-15);
+        for (p, q) in one.iter().zip(batch.bands_of(i)) {
+            assert!((*p - *q).abs().max_element() <= 1e-13 * p.x.abs() + 1e-300);
+        }
+    }
+}
+
+proptest! {
+    /// DoP in [0, d_max (1 - rho)/(1 + rho)], finite Stokes, for any sun, view and separation.
+    #[test]
+    fn dop_is_physical_everywhere(
+        sun_zen in 0.0f64..100.0, sun_az in 0.0f64..360.0,
+        zen in 0.0f64..100.0, az in 0.0f64..360.0,
+        sep in 0.0f64..2.5, d_max in 0.0f64..=1.0, rho in 0.0f64..0.1,
+    ) {
+        let b = berry_with(
+            sun_zen, sun_az, d_max, rho, NeutralPointSeparation::Fixed(sep),
+            SpectralBands::single(450.0).unwrap(),
+        );
+        let st: Stokes = stokes_of(&b, 0.0, dir(zen, az));
+        prop_assert!(st.s.is_finite() && st.basis_x.is_finite() && st.s.x >= 0.0);
+        let dop = st.dolp();
+        prop_assert!((0.0..=1.0).contains(&dop), "{}", dop);
+        prop_assert!(dop <= d_max * (1.0 - rho) / (1.0 + rho) + 1e-12);
+    }
+}
