@@ -110,7 +110,7 @@ mod tests {
                     m.s1[i] = -(v.x as f32) * 1e-7;
                     m.s2[i] = v.y as f32 * 12345.678;
                     m.dop[i] = (v.x * v.y) as f32;
-                    m.aop[i] = -1.5707963;
+                    m.aop[i] = -std::f32::consts::FRAC_PI_2;
                 }
             }
         }

@@ -67,7 +67,7 @@ impl Fisheye {
     /// `None` below the horizon (`z < 0`). The inverse of [`Fisheye::view_at`].
     pub fn position_of_view(&self, view: DVec3) -> Option<(f64, f64)> {
         let d = view.normalize();
-        if !(d.z >= 0.0) {
+        if d.z.is_nan() || d.z < 0.0 {
             return None;
         }
         let r_px = self.radius_px();

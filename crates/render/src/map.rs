@@ -75,7 +75,7 @@ pub fn meridian_stokes(view: DVec3, basis_x: DVec3, bands: &[DVec4], weights_nm:
 
 /// DoP and AoP (radians, `[-pi/2, pi/2)`) of band-integrated meridian-basis Stokes.
 pub fn dop_aop(s: DVec4) -> (f64, f64) {
-    if !(s.x > 0.0) {
+    if s.x.is_nan() || s.x <= 0.0 {
         return (0.0, 0.0);
     }
     let dop = (s.y * s.y + s.z * s.z + s.w * s.w).sqrt() / s.x;
@@ -201,18 +201,21 @@ mod tests {
     /// e-vector horizontal toward east points to the image left, i.e. +90 deg counter-clockwise,
     /// and an e-vector rotated 30 deg from the meridian toward east appears rotated
     /// counter-clockwise (to the left of "up").
+    ///
+    /// The image has an odd size so that the centre of column 100 lies exactly on the N-S line
+    /// (with an even size it sits half a pixel west of it and `k x m` is not exactly east).
     #[test]
     fn aop_grows_counter_clockwise_on_the_image() {
-        let f = Fisheye::new(200);
-        let (col, row) = (100, 150); // south of the zenith
+        let f = Fisheye::new(201);
+        let (col, row) = (100, 150); // exactly south of the zenith
         let v = f.view_of_pixel(col, row).unwrap();
-        assert!(v.y < 0.0);
+        assert!(v.y < 0.0 && v.x.abs() < 1e-15, "{v}");
         let m = meridian_basis(v);
         let east = DVec3::X;
         let e30 = m * (PI / 6.0).cos() + (-v).cross(m) * (PI / 6.0).sin();
         assert_abs_diff_eq!((-v).cross(m).dot(east), 1.0, epsilon = 1e-9);
         let field = FixedEVector { bands: SpectralBands::single(500.0).unwrap(), e: e30 };
-        let map = render_sky_map(&field, 0.0, 200);
+        let map = render_sky_map(&field, 0.0, 201);
         assert_abs_diff_eq!(map.aop[map.index(col, row)] as f64, PI / 6.0, epsilon = 1e-5);
         // Where does the e-vector point on the image? Project a small step along it.
         let (x0, y0) = f.position_of_view(v).unwrap();
@@ -220,6 +223,128 @@ mod tests {
         let (dx, dy) = (x1 - x0, y1 - y0);
         // "Up" on the image is (0, -1); counter-clockwise of up means dx < 0 (left) with dy < 0.
         assert!(dx < 0.0 && dy < 0.0, "({dx}, {dy})");
+    }
+
+    /// The angle between two AoPs modulo 180 deg, in `[0, pi/2]`.
+    fn axial_diff(a: f64, b: f64) -> f64 {
+        let d = (a - b).rem_euclid(PI);
+        d.min(PI - d)
+    }
+
+    /// A real sky model through the renderer: every pixel's DoP is d_max times the depolarized
+    /// Rayleigh DoP of its scattering angle (closed form, PHYSICS.md sec. 1, written out here, not
+    /// taken from the sky crate), and its AoP is the angle of the e-vector `sun x view` from the
+    /// meridian toward `k x m`.
+    #[test]
+    fn rayleigh_sky_pixels_match_the_closed_form() {
+        use skypol_sky::{RayleighSky, Site, SkyParams, SunPosition, SunSource};
+        let site = Site::with_standard_atmosphere(0.5, 2.0, 100.0).unwrap();
+        let sun = SunPosition::new(50f64.to_radians(), 120f64.to_radians()).unwrap();
+        let params = SkyParams { d_max: 0.8, rho: 0.0279, ..SkyParams::default() };
+        let sky =
+            RayleighSky::new(site, SunSource::Fixed(sun), SpectralBands::single(550.0).unwrap(), params)
+                .unwrap();
+        let n = 65;
+        let map = render_sky_map(&sky, 0.0, n);
+        let f = Fisheye::new(n);
+        let s = sun.dir_world();
+        let mut checked = 0;
+        for row in (0..n).step_by(3) {
+            for col in (0..n).step_by(3) {
+                let Some(v) = f.view_of_pixel(col, row) else { continue };
+                let i = map.index(col, row);
+                let c = s.dot(v);
+                let rho = 0.0279;
+                let want_dop = 0.8 * (1.0 - rho) * (1.0 - c * c) / ((1.0 + rho) + (1.0 - rho) * c * c);
+                assert_abs_diff_eq!(map.dop[i] as f64, want_dop, epsilon = 1e-5);
+                assert!(map.s0[i] > 0.0);
+                if want_dop > 1e-3 {
+                    let e = s.cross(v).normalize();
+                    let m = meridian_basis(v);
+                    let want_aop = e.dot((-v).cross(m)).atan2(e.dot(m));
+                    let d = axial_diff(map.aop[i] as f64, want_aop);
+                    assert!(d < 1e-5, "pixel {col},{row}: aop {} want {want_aop}", map.aop[i]);
+                }
+                checked += 1;
+            }
+        }
+        assert!(checked > 300, "{checked}");
+    }
+
+    /// With the sun due south the solar meridian is the image's vertical centre line: DoP is
+    /// mirror-symmetric about it and AoP mirror-antisymmetric (a reflection reverses angles).
+    /// The DoP maximum along the anti-solar half of the meridian lies 90 deg from the sun.
+    #[test]
+    fn rayleigh_map_is_symmetric_about_the_solar_meridian() {
+        use skypol_sky::{RayleighSky, Site, SkyParams, SunPosition, SunSource};
+        let site = Site::with_standard_atmosphere(0.5, 2.0, 100.0).unwrap();
+        let sun = SunPosition::new(60f64.to_radians(), PI).unwrap();
+        let sky = RayleighSky::new(
+            site,
+            SunSource::Fixed(sun),
+            SpectralBands::single(500.0).unwrap(),
+            SkyParams::default(),
+        )
+        .unwrap();
+        let n = 91; // odd: column 45 is the meridian
+        let map = render_sky_map(&sky, 0.0, n);
+        for row in 0..n {
+            for col in 0..n / 2 {
+                let (i, j) = (map.index(col, row), map.index(n - 1 - col, row));
+                if map.dop[i].is_nan() {
+                    assert!(map.dop[j].is_nan());
+                    continue;
+                }
+                assert_abs_diff_eq!(map.dop[i], map.dop[j], epsilon = 1e-5);
+                if map.dop[i] > 1e-3 {
+                    let d = axial_diff(map.aop[i] as f64, -(map.aop[j] as f64));
+                    assert!(d < 1e-4, "{col},{row}: {} vs {}", map.aop[i], map.aop[j]);
+                }
+            }
+        }
+        // Along the centre column, north of the zenith (rows above the centre): zenith angles
+        // 0..90 deg toward azimuth 0, i.e. 60..150 deg from the sun; the maximum is at zenith
+        // angle 30 deg, 90 deg from the sun.
+        let f = Fisheye::new(n);
+        let col = n / 2;
+        let (best_row, _) = (0..=n / 2)
+            .filter_map(|r| {
+                let d = map.dop[map.index(col, r)];
+                (!d.is_nan()).then_some((r, d))
+            })
+            .fold((0, f32::MIN), |acc, x| if x.1 > acc.1 { x } else { acc });
+        let v = f.view_of_pixel(col, best_row).unwrap();
+        let gamma_deg = sun.dir_world().dot(v).acos().to_degrees();
+        assert!((gamma_deg - 90.0).abs() < 90.0 / (n as f64 / 2.0) + 1e-9, "{gamma_deg}");
+    }
+
+    /// Sun below the horizon: the single-scatter sky is dark; the map has S0 = 0 and DoP = 0 above
+    /// the horizon (never NaN there) and NaN only below it.
+    #[test]
+    fn night_sky_is_zero_not_nan_above_the_horizon() {
+        use skypol_sky::{RayleighSky, Site, SkyParams, SunPosition, SunSource};
+        let site = Site::with_standard_atmosphere(0.5, 2.0, 100.0).unwrap();
+        let sun = SunPosition::new(100f64.to_radians(), 1.0).unwrap();
+        let sky = RayleighSky::new(
+            site,
+            SunSource::Fixed(sun),
+            SpectralBands::single(500.0).unwrap(),
+            SkyParams::default(),
+        )
+        .unwrap();
+        let map = render_sky_map(&sky, 0.0, 21);
+        let f = Fisheye::new(21);
+        for row in 0..21 {
+            for col in 0..21 {
+                let i = map.index(col, row);
+                if f.view_of_pixel(col, row).is_some() {
+                    assert_eq!((map.s0[i], map.dop[i], map.aop[i]), (0.0, 0.0, 0.0));
+                } else {
+                    assert!(map.s0[i].is_nan());
+                }
+            }
+        }
+        assert_eq!(map.max_s0(), 0.0);
     }
 
     #[test]
