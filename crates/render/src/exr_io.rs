@@ -166,6 +166,12 @@ mod tests {
         let mut want: Vec<String> = CHANNEL_NAMES.iter().map(|s| s.to_string()).collect();
         want.sort();
         assert_eq!(names, want);
-        assert!(meta.headers[0].channels.list.iter().all(|c| c.sample_type == exr::meta::attribute::SampleType::F32));
+        assert!(
+            meta.headers[0]
+                .channels
+                .list
+                .iter()
+                .all(|c| c.sample_type == exr::meta::attribute::SampleType::F32)
+        );
     }
 }
