@@ -61,9 +61,84 @@ pub fn write_atomic(path: impl AsRef<Path>, bytes: &[u8]) -> io::Result<()> {
     f.commit()
 }
 
+/// How to treat an output folder that already has files in it.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum OutDirPolicy {
+    /// Refuse a non-empty folder (the default: never mix two runs' files).
+    RefuseNonEmpty,
+    /// Write into it, replacing files of the same name (`--force`).
+    Overwrite,
+    /// Keep complete files and produce only the missing ones (`--resume`).
+    Resume,
+}
+
+/// Why an output folder cannot be used.
+#[derive(Debug, thiserror::Error)]
+pub enum OutDirError {
+    /// The folder exists and is not empty, and neither `--force` nor `--resume` was given.
+    #[error(
+        "output folder `{0}` is not empty; choose another --out, add --force to overwrite its files, \
+         or --resume to keep complete files and produce only the missing ones"
+    )]
+    NotEmpty(PathBuf),
+    /// The path exists and is not a folder.
+    #[error("output path `{0}` exists and is not a folder")]
+    NotADir(PathBuf),
+    /// The folder could not be created or read.
+    #[error("output folder `{path}`: {source}")]
+    Io {
+        /// The folder.
+        path: PathBuf,
+        /// What failed.
+        source: io::Error,
+    },
+}
+
+/// Creates `dir` (with parents) or checks it against `policy`. Leftover `.NAME.partial` files of an
+/// interrupted run do not count as content and are removed.
+pub fn prepare_out_dir(dir: &Path, policy: OutDirPolicy) -> Result<(), OutDirError> {
+    let io_err = |source| OutDirError::Io { path: dir.to_path_buf(), source };
+    if dir.exists() && !dir.is_dir() {
+        return Err(OutDirError::NotADir(dir.to_path_buf()));
+    }
+    fs::create_dir_all(dir).map_err(io_err)?;
+    let mut has_content = false;
+    for entry in fs::read_dir(dir).map_err(io_err)? {
+        let entry = entry.map_err(io_err)?;
+        let name = entry.file_name().to_string_lossy().into_owned();
+        if name.starts_with('.') && name.ends_with(".partial") {
+            fs::remove_file(entry.path()).map_err(io_err)?;
+        } else {
+            has_content = true;
+        }
+    }
+    if has_content && policy == OutDirPolicy::RefuseNonEmpty {
+        return Err(OutDirError::NotEmpty(dir.to_path_buf()));
+    }
+    Ok(())
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn out_dir_policies() {
+        let dir = tempfile::tempdir().unwrap();
+        let out = dir.path().join("run");
+        prepare_out_dir(&out, OutDirPolicy::RefuseNonEmpty).unwrap();
+        assert!(out.is_dir());
+        fs::write(out.join(".x.csv.partial"), b"half").unwrap();
+        prepare_out_dir(&out, OutDirPolicy::RefuseNonEmpty).unwrap();
+        assert!(!out.join(".x.csv.partial").exists(), "leftover partial file removed");
+        fs::write(out.join("x.csv"), b"whole").unwrap();
+        let err = prepare_out_dir(&out, OutDirPolicy::RefuseNonEmpty).unwrap_err();
+        assert!(err.to_string().contains("--force"), "{err}");
+        prepare_out_dir(&out, OutDirPolicy::Overwrite).unwrap();
+        prepare_out_dir(&out, OutDirPolicy::Resume).unwrap();
+        let file = out.join("x.csv");
+        assert!(matches!(prepare_out_dir(&file, OutDirPolicy::Overwrite), Err(OutDirError::NotADir(_))));
+    }
 
     #[test]
     fn commit_renames_and_drop_removes() {
