@@ -5,6 +5,7 @@
 //! ([`rayleigh`], [`sky_rayleigh`]), with its radiance from plane-parallel single scattering
 //! ([`radiance`], [`optical_depth`], [`solar_spectrum`]), and Berry et al. (2004)'s four-singularity
 //! model of the neutral points ([`berry`]). Each model implements [`skypol_polar::LightField`].
+//! [`clouds`] wraps any light field in a moving, seeded cloud layer ([`CloudLayer`]).
 //!
 //! ## Design decisions
 //!
@@ -18,6 +19,7 @@
 #![deny(missing_docs)]
 
 pub mod berry;
+pub mod clouds;
 pub mod error;
 pub mod optical_depth;
 pub mod radiance;
@@ -28,6 +30,7 @@ pub mod solar_spectrum;
 pub mod sun;
 
 pub use berry::{BerrySky, NeutralPointSeparation};
+pub use clouds::{CloudLayer, CloudParams};
 pub use error::SkyError;
 pub use rayleigh::RayleighPhase;
 pub use sky_params::SkyParams;

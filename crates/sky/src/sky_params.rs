@@ -1,5 +1,5 @@
 //! [`SkyParams`]: the parameters shared by the single-scatter sky models, and the per-band
-//! radiance machinery they share ([`BandRadiance`], crate-private).
+//! radiance machinery they share (`BandRadiance`, crate-private).
 //!
 //! Both [`crate::RayleighSky`] and [`crate::BerrySky`] take their radiance from the
 //! single-scatter formula of [`crate::radiance`] with the Rayleigh phase function; they differ only

@@ -35,7 +35,7 @@ pub struct SunTrack {
 }
 
 impl SunTrack {
-    /// A track with the default node spacing ([`DEFAULT_TRACK_STEP_S`]).
+    /// A track with the default node spacing (`DEFAULT_TRACK_STEP_S`, 60 s).
     pub fn new(site: &Site, t0_unix_s: f64, t1_unix_s: f64, delta_t_s: f64) -> Result<Self, SkyError> {
         Self::with_step(site, t0_unix_s, t1_unix_s, delta_t_s, DEFAULT_TRACK_STEP_S)
     }

@@ -1,0 +1,348 @@
+//! [`CloudLayer`]: a moving, seeded cloud layer as a [`LightField`] modifier around any inner
+//! light field (normally a [`crate::RayleighSky`] or [`crate::BerrySky`]).
+//!
+//! ## Geometry
+//!
+//! One plane-parallel layer at `base_height_m` above the observer. A view ray `v` (ENU, unit,
+//! `v_z > 0`) meets it at the horizontal offset `r = h tan(theta)` along the view's azimuth. On a
+//! curved Earth a layer at height h is below the horizon beyond `r_max = sqrt(2 R_E h + h^2)`
+//! (R_E = 6371 km), so `r` is clamped to `r_max` (160 km for h = 2 km): views closer to the
+//! horizon sample the layer at `r_max` along their azimuth, and their slant path through the layer
+//! uses the cosine `mu_eff = h / sqrt(h^2 + r_max^2)` instead of `v_z` (no infinite air mass).
+//! The sun ray is treated the same way (the point where it meets the layer decides whether the
+//! sun is covered).
+//!
+//! ## The cloud field
+//!
+//! Fractal value noise (`clouds/noise.rs`) of the layer-plane position in units of `horizontal_scale_m`,
+//! seeded by `seed`, advected with the wind: the field at time t and position p is the field at
+//! t = 0 and p - wind t (t in s since the Unix epoch; f64 keeps ~1e-5 m resolution at 20 m/s in
+//! this century). Thresholded at the empirical (1 - cover) quantile, so the cloudy fraction of the
+//! plane is `cover_fraction`. Inside a cloud the rank q of the noise value among the cloudy
+//! values (uniform in (0, 1)) sets the optical thickness through a lognormal distribution with
+//! mean `optical_thickness_mean` and log standard deviation `optical_thickness_log_sd`:
+//! tau_c = mean exp(sigma Phi^-1(q) - sigma^2 / 2), thin at the cloud edges, thick in the cores,
+//! continuous across the edge (tau_c -> 0 as q -> 0). Lognormal distributions of cloud optical
+//! thickness: e.g. Barker et al. (1996), J. Atmos. Sci. 53:2289 (gamma and lognormal fits).
+//!
+//! ## Optical model (simple physical split; issue 6)
+//!
+//! The inner field's Stokes vector S_in (single scattering by the whole air column) is split by
+//! the share of the molecular optical depth below the cloud base, for an exponential atmosphere
+//! of scale height H = 8 km: f_below = 1 - exp(-h / H) (0.22 for h = 2 km). Then, per band,
+//!
+//! S = T_sun f_below S_in + T_view (1 - f_below) S_in + (L_cloud, 0, 0, 0),
+//!
+//! * the air below the base still scatters sunlight with the clear-sky polarization (Pomozi,
+//!   Horvath & Wehner 2001, J. Exp. Biol. 204:2933: the e-vector pattern continues under sunlit
+//!   clouds while the DoP falls; Hegedus et al. 2007, JOSA A 24:2347);
+//! * T_sun = exp(-tau_sun / mu0_eff) where the sun ray meets a cloud of optical thickness
+//!   tau_sun (1 when the sun is in a gap): a cloud covering the sun shades the air column below
+//!   it. **Limitation:** the shadow is observer-centred: the whole below-base column is shaded
+//!   when the cloud in front of the sun is, as if the shadow were large compared with the viewed
+//!   region;
+//! * T_view = exp(-tau_c / mu_eff): the directly transmitted part of the light scattered above
+//!   the layer (unscattered photons keep their polarization; what the cloud scatters becomes
+//!   part of its own, unpolarized radiance);
+//! * L_cloud = F0 mu0 T_d / pi, the cloud's own unpolarized radiance: the diffusely transmitted
+//!   solar flux, spread isotropically over the lower hemisphere. T_d = max(T - exp(-tau_c/mu0), 0),
+//!   T = 1 / (1 + 3/4 (1 - g) tau_c) the total transmittance of a non-absorbing layer in the
+//!   Eddington approximation (e.g. Liou 2002, An Introduction to Atmospheric Radiation,
+//!   sec. 6.5; Bohren & Clothiaux 2006, ch. 5 for the two-stream analogue), g = 0.85 for water
+//!   droplets in the visible (Hansen & Travis 1974). Gray across the bands; F0 is the ASTM G173
+//!   table of [`crate::solar_spectrum`]; the Rayleigh attenuation above the cloud is neglected.
+//!
+//! Consequences: the AoP of the result is exactly the inner field's wherever it is polarized
+//! (both polarized terms are scaled copies of S_in); the DoP falls by the factor
+//! k S0_in / (k S0_in + L_cloud), k = T_sun f_below + T_view (1 - f_below). In cloud gaps with the
+//! sun uncovered the inner field is returned unchanged (bit for bit), so cover 0 reproduces it
+//! exactly. **Limits:** single layer, no cloud shadows on other clouds, no multiple scattering
+//! between cloud and air, no cloud-top reflection of skylight, no 3-D cloud sides (clouds near
+//! the horizon are as flat as overhead), isotropic cloud radiance (no forward-scattering
+//! aureole), the sunlit/shaded split above; the polarization a shaded air column acquires from
+//! the diffuse cloud light (which breaks the clear-sky pattern in real skies) is not modelled:
+//! here shading only weakens the clear-sky pattern.
+//!
+//! Night (sun below the horizon): the inner field gives no light, L_cloud = 0: zeros, never NaN.
+
+mod noise;
+
+use std::f64::consts::PI;
+
+use glam::{DVec3, DVec4};
+use skypol_polar::{LightField, SpectralBands, StokesBatch};
+
+use crate::error::{SkyError, check_range};
+use crate::solar_spectrum::f0_for_bands;
+use crate::sun::SunSource;
+use noise::{NoiseField, inv_norm_cdf};
+
+/// Mean Earth radius, m (for the horizon distance of the layer).
+pub const EARTH_RADIUS_M: f64 = 6.371e6;
+
+/// Scale height of the molecular atmosphere used for the below-base share of the optical depth, m.
+pub const MOLECULAR_SCALE_HEIGHT_M: f64 = 8000.0;
+
+/// Asymmetry parameter of cloud droplets in the visible (Hansen & Travis 1974: ~0.85).
+pub const CLOUD_ASYMMETRY_G: f64 = 0.85;
+
+/// Parameters of a cloud layer (SI; the scenario layer converts and validates its own keys).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct CloudParams {
+    /// Height of the cloud base above the observer, m in `[10, 20000]`.
+    pub base_height_m: f64,
+    /// Fraction of the layer plane covered by cloud, `[0, 1]`.
+    pub cover_fraction: f64,
+    /// Mean optical thickness of the cloudy parts, `[0, 500]`.
+    pub optical_thickness_mean: f64,
+    /// Standard deviation of ln(optical thickness) over the cloudy parts, `[0, 3]`.
+    pub optical_thickness_log_sd: f64,
+    /// Size of the base lattice cell of the noise (the largest cloud features), m in `[1, 1e6]`.
+    pub horizontal_scale_m: f64,
+    /// Wind toward the east, m/s in `[-150, 150]`.
+    pub wind_east_m_per_s: f64,
+    /// Wind toward the north, m/s in `[-150, 150]`.
+    pub wind_north_m_per_s: f64,
+    /// Seed of the noise field.
+    pub seed: u64,
+}
+
+impl Default for CloudParams {
+    /// Scattered cumulus: base 2000 m, cover 0.4, mean optical thickness 10 (log sd 0.7),
+    /// 1000 m features, 5 m/s wind toward the east, seed 1.
+    fn default() -> Self {
+        Self {
+            base_height_m: 2000.0,
+            cover_fraction: 0.4,
+            optical_thickness_mean: 10.0,
+            optical_thickness_log_sd: 0.7,
+            horizontal_scale_m: 1000.0,
+            wind_east_m_per_s: 5.0,
+            wind_north_m_per_s: 0.0,
+            seed: 1,
+        }
+    }
+}
+
+impl CloudParams {
+    /// Checks every field against its documented range; the error names the field (the same name
+    /// as the scenario key) and the range.
+    pub fn validate(&self) -> Result<(), SkyError> {
+        check_range("base_height_m", self.base_height_m, 10.0, 20_000.0, "m")?;
+        check_range("cover_fraction", self.cover_fraction, 0.0, 1.0, "")?;
+        check_range("optical_thickness_mean", self.optical_thickness_mean, 0.0, 500.0, "")?;
+        check_range("optical_thickness_log_sd", self.optical_thickness_log_sd, 0.0, 3.0, "")?;
+        check_range("horizontal_scale_m", self.horizontal_scale_m, 1.0, 1.0e6, "m")?;
+        check_range("wind_east_m_per_s", self.wind_east_m_per_s, -150.0, 150.0, "m/s")?;
+        check_range("wind_north_m_per_s", self.wind_north_m_per_s, -150.0, 150.0, "m/s")?;
+        Ok(())
+    }
+}
+
+/// Per-time constants.
+#[derive(Clone, Copy, Debug)]
+struct Frame {
+    /// Transmittance of the sun ray through the cloud (1 in a gap or at night).
+    t_sun: f64,
+    /// mu0 / pi (0 at night); times F0 T_d it is the cloud radiance.
+    mu0_over_pi: f64,
+    /// Sun cosine used for the direct part of the cloud transmittance (> 0 when the sun is up).
+    mu0: f64,
+    /// Wind displacement of the field, m (east, north).
+    shift_m: (f64, f64),
+}
+
+/// A cloud layer over an inner light field (see the module docs).
+#[derive(Clone, Debug)]
+pub struct CloudLayer<F> {
+    inner: F,
+    sun: SunSource,
+    params: CloudParams,
+    noise: NoiseField,
+    /// Noise value above which the plane is cloudy (`None`: cover 0, no cloud anywhere).
+    threshold: Option<f64>,
+    /// CDF value at the threshold (1 - cover).
+    cdf_threshold: f64,
+    f0: Vec<f64>,
+    f_below: f64,
+    r_max_m: f64,
+    mu_min: f64,
+}
+
+impl<F: LightField> CloudLayer<F> {
+    /// A cloud layer over `inner`, lit by `sun` (the same sun as the inner sky). Errors: invalid
+    /// parameters, or a band of the inner field outside the F0 table (300-1100 nm).
+    pub fn new(inner: F, sun: SunSource, params: CloudParams) -> Result<Self, SkyError> {
+        params.validate()?;
+        let f0 = f0_for_bands(inner.bands())?;
+        let noise = NoiseField::new(params.seed);
+        let cover = params.cover_fraction;
+        let threshold = if cover > 0.0 { Some(noise.quantile(1.0 - cover)) } else { None };
+        let h = params.base_height_m;
+        let r_max_m = (2.0 * EARTH_RADIUS_M * h + h * h).sqrt();
+        Ok(Self {
+            inner,
+            sun,
+            params,
+            noise,
+            threshold,
+            cdf_threshold: 1.0 - cover,
+            f0,
+            f_below: 1.0 - (-h / MOLECULAR_SCALE_HEIGHT_M).exp(),
+            r_max_m,
+            mu_min: h / (h * h + r_max_m * r_max_m).sqrt(),
+        })
+    }
+
+    /// The wrapped field.
+    pub fn inner(&self) -> &F {
+        &self.inner
+    }
+
+    /// The layer's parameters.
+    pub fn params(&self) -> &CloudParams {
+        &self.params
+    }
+
+    /// Share of the molecular optical depth below the cloud base, 1 - exp(-h / 8 km).
+    pub fn f_below(&self) -> f64 {
+        self.f_below
+    }
+
+    /// Where a ray from the observer along `dir` (unit, world ENU) meets the layer: horizontal
+    /// offset (east, north) in m and the cosine used for its slant path, or `None` if the ray
+    /// does not go up. Clamped at the layer's horizon distance (module docs).
+    pub fn hit_point_m(&self, dir: DVec3) -> Option<((f64, f64), f64)> {
+        if dir.z.is_nan() || dir.z <= 0.0 {
+            return None;
+        }
+        let h = self.params.base_height_m;
+        let sin = dir.x.hypot(dir.y);
+        if sin == 0.0 {
+            return Some(((0.0, 0.0), 1.0));
+        }
+        let (r, mu) = if h * sin <= self.r_max_m * dir.z {
+            (h * sin / dir.z, dir.z)
+        } else {
+            (self.r_max_m, self.mu_min.max(dir.z))
+        };
+        Some(((dir.x / sin * r, dir.y / sin * r), mu))
+    }
+
+    /// Optical thickness of the cloud at the layer-plane position (east, north) in m relative to
+    /// the observer, at `t_unix_s` (0 in the gaps).
+    pub fn optical_thickness_at(&self, t_unix_s: f64, east_m: f64, north_m: f64) -> f64 {
+        let shift = self.shift_m(t_unix_s);
+        self.tau_at_shifted(east_m - shift.0, north_m - shift.1)
+    }
+
+    /// Optical thickness of the cloud where the view `view_world` (unit) meets the layer at
+    /// `t_unix_s` (0 in a gap or for views that do not go up).
+    pub fn optical_thickness_along(&self, t_unix_s: f64, view_world: DVec3) -> f64 {
+        match self.hit_point_m(view_world) {
+            Some(((e, n), _)) => self.optical_thickness_at(t_unix_s, e, n),
+            None => 0.0,
+        }
+    }
+
+    /// Transmittance of the direct sun through the cloud at `t_unix_s`: exp(-tau_sun / mu0) where
+    /// the sun ray meets the layer; 1 when the sun is in a gap; 1 at night (nothing to shade).
+    pub fn sun_transmittance(&self, t_unix_s: f64) -> f64 {
+        self.frame(t_unix_s).t_sun
+    }
+
+    /// True when the sun is behind a cloud at `t_unix_s`.
+    pub fn sun_covered(&self, t_unix_s: f64) -> bool {
+        self.sun_transmittance(t_unix_s) < 1.0
+    }
+
+    /// Wind displacement at `t_unix_s`, m.
+    fn shift_m(&self, t_unix_s: f64) -> (f64, f64) {
+        (self.params.wind_east_m_per_s * t_unix_s, self.params.wind_north_m_per_s * t_unix_s)
+    }
+
+    /// tau_c at a position already moved back by the wind (m).
+    #[inline]
+    fn tau_at_shifted(&self, east_m: f64, north_m: f64) -> f64 {
+        let Some(threshold) = self.threshold else {
+            return 0.0;
+        };
+        let inv = 1.0 / self.params.horizontal_scale_m;
+        let n = self.noise.value(east_m * inv, north_m * inv);
+        if n <= threshold {
+            return 0.0;
+        }
+        let cover = self.params.cover_fraction;
+        let q = ((self.noise.cdf(n) - self.cdf_threshold) / cover).clamp(1e-6, 1.0 - 1e-6);
+        let sigma = self.params.optical_thickness_log_sd;
+        self.params.optical_thickness_mean * (sigma * inv_norm_cdf(q) - 0.5 * sigma * sigma).exp()
+    }
+
+    fn frame(&self, t_unix_s: f64) -> Frame {
+        let shift_m = self.shift_m(t_unix_s);
+        let sun = self.sun.dir_at(t_unix_s);
+        match self.hit_point_m(sun) {
+            Some(((e, n), mu0)) => {
+                let tau_sun = self.tau_at_shifted(e - shift_m.0, n - shift_m.1);
+                let t_sun = if tau_sun > 0.0 { (-tau_sun / mu0).exp() } else { 1.0 };
+                Frame { t_sun, mu0_over_pi: sun.z / PI, mu0, shift_m }
+            }
+            None => Frame { t_sun: 1.0, mu0_over_pi: 0.0, mu0: 1.0, shift_m },
+        }
+    }
+
+    /// Applies the layer to the inner field's bands `s` for the view `v`.
+    #[inline]
+    fn apply(&self, fr: &Frame, v: DVec3, s: &mut [DVec4]) {
+        let Some(((e, n), mu)) = self.hit_point_m(v) else {
+            return;
+        };
+        let tau_c = self.tau_at_shifted(e - fr.shift_m.0, n - fr.shift_m.1);
+        if tau_c == 0.0 && fr.t_sun == 1.0 {
+            return;
+        }
+        let t_view = if tau_c > 0.0 { (-tau_c / mu).exp() } else { 1.0 };
+        let k = fr.t_sun * self.f_below + t_view * (1.0 - self.f_below);
+        let l_cloud = if tau_c > 0.0 && fr.mu0_over_pi > 0.0 {
+            let t_total = 1.0 / (1.0 + 0.75 * (1.0 - CLOUD_ASYMMETRY_G) * tau_c);
+            let t_diffuse = (t_total - (-tau_c / fr.mu0).exp()).max(0.0);
+            fr.mu0_over_pi * t_diffuse
+        } else {
+            0.0
+        };
+        for (x, f0) in s.iter_mut().zip(&self.f0) {
+            *x *= k;
+            x.x += f0 * l_cloud;
+        }
+    }
+}
+
+impl<F: LightField> LightField for CloudLayer<F> {
+    fn bands(&self) -> &SpectralBands {
+        self.inner.bands()
+    }
+
+    fn eval(&self, t_unix_s: f64, view_world: DVec3, s_out: &mut [DVec4]) -> DVec3 {
+        let basis = self.inner.eval(t_unix_s, view_world, s_out);
+        if self.threshold.is_some() {
+            let fr = self.frame(t_unix_s);
+            self.apply(&fr, view_world, s_out);
+        }
+        basis
+    }
+
+    fn eval_batch(&self, t_unix_s: f64, views_world: &[DVec3], out: &mut StokesBatch) {
+        self.inner.eval_batch(t_unix_s, views_world, out);
+        if self.threshold.is_none() {
+            return;
+        }
+        let fr = self.frame(t_unix_s);
+        let nb = out.n_bands;
+        for (v, s) in views_world.iter().zip(out.s.chunks_exact_mut(nb)) {
+            self.apply(&fr, *v, s);
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests;

@@ -1,0 +1,229 @@
+//! The procedural cloud field: fractal value noise, hash-based and deterministic, and its
+//! empirical distribution (to threshold it to a cover fraction and rank the cloudy part).
+//!
+//! * Value noise (e.g. Ebert et al. 2003, Texturing and Modeling, ch. 2): pseudo-random values
+//!   on the integer lattice, interpolated with the quintic fade 6t^5 - 15t^4 + 10t^3 (Perlin
+//!   2002), summed over [`OCTAVES`] octaves of doubling frequency and halving amplitude
+//!   (fractional Brownian motion), normalised to [0, 1].
+//! * Lattice values come from the SplitMix64 finaliser (Steele, Lea & Flood 2014, "Fast
+//!   splittable pseudorandom number generators", OOPSLA) applied to (seed, octave, ix, iy): no
+//!   generator state, so any point can be evaluated in any order on any thread with the same
+//!   result.
+//! * The distribution of fBm values is bell-shaped, not uniform. [`NoiseField::new`] samples the
+//!   field on a fixed 256 x 256 grid (spacing [`SAMPLE_STEP`] = 1.3719 lattice cells) and keeps
+//!   1025 quantiles; [`NoiseField::cdf`] interpolates them. Thresholding at the quantile
+//!   1 - cover gives the configured cover fraction in expectation over the plane.
+
+/// Number of fBm octaves.
+pub(crate) const OCTAVES: u32 = 5;
+
+/// Spacing (lattice cells) of the grid on which the distribution is sampled: 256 x 256 points
+/// over ~350 x 350 cells. The step is incommensurate with the lattice because value noise has a
+/// variance that depends on the position inside a lattice cell: a commensurate grid would sample
+/// a biased distribution.
+pub(crate) const SAMPLE_STEP: f64 = 1.3719;
+
+/// Number of quantile intervals of the empirical distribution.
+const N_QUANTILES: usize = 1024;
+
+/// SplitMix64 finaliser.
+#[inline(always)]
+fn mix64(mut z: u64) -> u64 {
+    z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+    z ^ (z >> 31)
+}
+
+/// Uniform value in [0, 1) at a lattice point.
+#[inline(always)]
+fn lattice(key: u64, ix: i64, iy: i64) -> f64 {
+    let h = mix64(mix64(key ^ (ix as u64)) ^ (iy as u64).wrapping_mul(0x9e37_79b9_7f4a_7c15));
+    (h >> 11) as f64 * (1.0 / (1u64 << 53) as f64)
+}
+
+/// Quintic fade.
+#[inline(always)]
+fn fade(t: f64) -> f64 {
+    t * t * t * (t * (t * 6.0 - 15.0) + 10.0)
+}
+
+/// One octave of value noise at (x, y) in lattice units.
+#[inline(always)]
+fn value_noise(key: u64, x: f64, y: f64) -> f64 {
+    let (fx, fy) = (x.floor(), y.floor());
+    let (ix, iy) = (fx as i64, fy as i64);
+    let (u, v) = (fade(x - fx), fade(y - fy));
+    let a = lattice(key, ix, iy);
+    let b = lattice(key, ix + 1, iy);
+    let c = lattice(key, ix, iy + 1);
+    let d = lattice(key, ix + 1, iy + 1);
+    let ab = a + (b - a) * u;
+    let cd = c + (d - c) * u;
+    ab + (cd - ab) * v
+}
+
+/// Fractal value noise in [0, 1] at (x, y) in units of the base lattice cell.
+#[inline]
+pub(crate) fn fbm(seed: u64, x: f64, y: f64) -> f64 {
+    let mut sum = 0.0;
+    let mut amp = 1.0;
+    let mut freq = 1.0;
+    let mut norm = 0.0;
+    for k in 0..OCTAVES {
+        let key = mix64(seed ^ mix64(u64::from(k) + 1));
+        // A per-octave offset keeps the lattices of the octaves from lining up at the origin.
+        let off = 0.2977 * f64::from(k) + 0.1234;
+        sum += amp * value_noise(key, x * freq + off, y * freq + off);
+        norm += amp;
+        amp *= 0.5;
+        freq *= 2.0;
+    }
+    sum / norm
+}
+
+/// The noise field of one seed with its empirical quantiles.
+#[derive(Clone, Debug, PartialEq)]
+pub(crate) struct NoiseField {
+    seed: u64,
+    /// Ascending quantiles q_k = F^{-1}(k / N_QUANTILES), k = 0..=N_QUANTILES.
+    quantiles: Vec<f64>,
+}
+
+impl NoiseField {
+    /// The field of `seed` and its distribution (65 536 samples; a few ms).
+    pub(crate) fn new(seed: u64) -> Self {
+        let n = 256;
+        let mut samples = Vec::with_capacity(n * n);
+        for i in 0..n {
+            for j in 0..n {
+                samples.push(fbm(seed, i as f64 * SAMPLE_STEP + 0.05, j as f64 * SAMPLE_STEP + 0.05));
+            }
+        }
+        samples.sort_by(f64::total_cmp);
+        let last = samples.len() - 1;
+        let quantiles = (0..=N_QUANTILES)
+            .map(|k| samples[(k as f64 / N_QUANTILES as f64 * last as f64).round() as usize])
+            .collect();
+        Self { seed, quantiles }
+    }
+
+    /// The field at (x, y), lattice units, in [0, 1].
+    #[inline]
+    pub(crate) fn value(&self, x: f64, y: f64) -> f64 {
+        fbm(self.seed, x, y)
+    }
+
+    /// Empirical CDF F(value) in [0, 1] (linear between quantiles, 0 / 1 outside the sample).
+    #[inline]
+    pub(crate) fn cdf(&self, value: f64) -> f64 {
+        let q = &self.quantiles;
+        if value <= q[0] {
+            return 0.0;
+        }
+        if value >= q[N_QUANTILES] {
+            return 1.0;
+        }
+        // First index with q[k] > value (k >= 1).
+        let k = q.partition_point(|&x| x <= value);
+        let (lo, hi) = (q[k - 1], q[k]);
+        let s = if hi > lo { (value - lo) / (hi - lo) } else { 0.0 };
+        ((k - 1) as f64 + s) / N_QUANTILES as f64
+    }
+
+    /// Inverse of [`Self::cdf`]: the value with F = `p` (p in [0, 1]).
+    pub(crate) fn quantile(&self, p: f64) -> f64 {
+        let u = p.clamp(0.0, 1.0) * N_QUANTILES as f64;
+        let k = (u.floor() as usize).min(N_QUANTILES - 1);
+        let s = u - k as f64;
+        self.quantiles[k] + (self.quantiles[k + 1] - self.quantiles[k]) * s
+    }
+}
+
+/// Inverse of the standard normal CDF, Acklam's rational approximation (relative error
+/// < 1.15e-9; P. J. Acklam, "An algorithm for computing the inverse normal cumulative
+/// distribution function", 2003). `p` in (0, 1).
+pub(crate) fn inv_norm_cdf(p: f64) -> f64 {
+    const A: [f64; 6] = [
+        -3.969_683_028_665_376e1,
+        2.209_460_984_245_205e2,
+        -2.759_285_104_469_687e2,
+        1.383_577_518_672_69e2,
+        -3.066_479_806_614_716e1,
+        2.506_628_277_459_239,
+    ];
+    const B: [f64; 5] = [
+        -5.447_609_879_822_406e1,
+        1.615_858_368_580_409e2,
+        -1.556_989_798_598_866e2,
+        6.680_131_188_771_972e1,
+        -1.328_068_155_288_572e1,
+    ];
+    const C: [f64; 6] = [
+        -7.784_894_002_430_293e-3,
+        -3.223_964_580_411_365e-1,
+        -2.400_758_277_161_838,
+        -2.549_732_539_343_734,
+        4.374_664_141_464_968,
+        2.938_163_982_698_783,
+    ];
+    const D: [f64; 4] =
+        [7.784_695_709_041_462e-3, 3.224_671_290_700_398e-1, 2.445_134_137_142_996, 3.754_408_661_907_416];
+    const P_LOW: f64 = 0.02425;
+    let tail = |q: f64| {
+        (((((C[0] * q + C[1]) * q + C[2]) * q + C[3]) * q + C[4]) * q + C[5])
+            / ((((D[0] * q + D[1]) * q + D[2]) * q + D[3]) * q + 1.0)
+    };
+    if p < P_LOW {
+        tail((-2.0 * p.ln()).sqrt())
+    } else if p <= 1.0 - P_LOW {
+        let q = p - 0.5;
+        let r = q * q;
+        (((((A[0] * r + A[1]) * r + A[2]) * r + A[3]) * r + A[4]) * r + A[5]) * q
+            / (((((B[0] * r + B[1]) * r + B[2]) * r + B[3]) * r + B[4]) * r + 1.0)
+    } else {
+        -tail((-2.0 * (1.0 - p).ln()).sqrt())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Standard normal quantiles (any table): 0.5 -> 0, 0.8413447 -> 1, 0.975 -> 1.959964,
+    /// 0.01 -> -2.326348, 1e-6 -> -4.753424.
+    #[test]
+    fn inverse_normal_table_values() {
+        for (p, z) in
+            [(0.5, 0.0), (0.841_344_746, 1.0), (0.975, 1.959_964), (0.01, -2.326_348), (1e-6, -4.753_424)]
+        {
+            assert!((inv_norm_cdf(p) - z).abs() < 2e-6, "{p}: {}", inv_norm_cdf(p));
+            assert!((inv_norm_cdf(1.0 - p) + z).abs() < 2e-6);
+        }
+    }
+
+    #[test]
+    fn noise_is_in_range_continuous_and_seed_dependent() {
+        let mut max_jump: f64 = 0.0;
+        for i in 0..2000 {
+            let x = -500.3 + i as f64 * 0.5123;
+            let y = 77.7 - i as f64 * 0.2;
+            let v = fbm(7, x, y);
+            assert!((0.0..=1.0).contains(&v));
+            max_jump = max_jump.max((fbm(7, x + 1e-7, y) - v).abs());
+        }
+        // The highest octave has frequency 16 per cell: slope < ~16 * 1.9 per cell.
+        assert!(max_jump < 1e-7 * 40.0, "{max_jump}");
+        assert_ne!(fbm(7, 0.3, 0.4), fbm(8, 0.3, 0.4));
+        assert_eq!(fbm(7, 0.3, 0.4), fbm(7, 0.3, 0.4));
+    }
+
+    #[test]
+    fn quantiles_invert_the_cdf() {
+        let f = NoiseField::new(3);
+        for p in [0.0, 0.1, 0.37, 0.5, 0.9, 1.0] {
+            assert!((f.cdf(f.quantile(p)) - p).abs() < 2e-3, "{p}");
+        }
+        assert_eq!(f.cdf(-1.0), 0.0);
+        assert_eq!(f.cdf(2.0), 1.0);
+    }
+}
