@@ -90,30 +90,53 @@ pub fn wrap_heading_err_rad(x: f64) -> f64 {
 /// Runs every configured method over the observations (in time order). Returns one vector of rows
 /// per method, in the order of `cfg.methods`.
 pub fn navigate(observations: &[Observation], cfg: &NavConfig) -> Vec<Vec<NavRow>> {
-    cfg.methods.iter().map(|&m| navigate_one(observations, cfg, m)).collect()
+    let mut nav = Navigator::new(cfg.clone());
+    let mut out = vec![Vec::with_capacity(observations.len()); cfg.methods.len()];
+    for o in observations {
+        for (rows, row) in out.iter_mut().zip(nav.push(o)) {
+            rows.push(row);
+        }
+    }
+    out
 }
 
-fn navigate_one(observations: &[Observation], cfg: &NavConfig, method: Method) -> Vec<NavRow> {
-    let mut prior = cfg.initial_prior_rad;
-    let mut v = Vec::with_capacity(cfg.units.len());
-    observations
-        .iter()
-        .map(|o| {
-            v.clear();
-            v.extend(
-                o.voltages_v
-                    .iter()
-                    .zip(cfg.biases_v.iter().chain(std::iter::repeat(&0.0)))
-                    .map(|(x, b)| x - b),
-            );
-            let sol = skypol_solver::solve(method, &v, &cfg.units);
-            let row = row_of(o, sol, prior);
+/// The streaming form of [`navigate`]: feed observations in time order, one at a time; each
+/// method keeps its previous heading as the prior of the next sample.
+#[derive(Clone, Debug)]
+pub struct Navigator {
+    cfg: NavConfig,
+    priors: Vec<Option<f64>>,
+    corrected_v: Vec<f64>,
+}
+
+impl Navigator {
+    /// A navigator at the start of a run.
+    pub fn new(cfg: NavConfig) -> Self {
+        let priors = vec![cfg.initial_prior_rad; cfg.methods.len()];
+        Self { cfg, priors, corrected_v: Vec::new() }
+    }
+
+    /// The configuration.
+    pub fn config(&self) -> &NavConfig {
+        &self.cfg
+    }
+
+    /// One row per method (in the order of the configuration) for the next observation.
+    pub fn push(&mut self, o: &Observation) -> Vec<NavRow> {
+        let biases = self.cfg.biases_v.iter().chain(std::iter::repeat(&0.0));
+        self.corrected_v.clear();
+        self.corrected_v.extend(o.voltages_v.iter().zip(biases).map(|(x, b)| x - b));
+        let mut rows = Vec::with_capacity(self.cfg.methods.len());
+        for (m, prior) in self.cfg.methods.iter().zip(self.priors.iter_mut()) {
+            let sol = skypol_solver::solve(*m, &self.corrected_v, &self.cfg.units);
+            let row = row_of(o, sol, *prior);
             if let Some(h) = row.heading_rad {
-                prior = Some(h);
+                *prior = Some(h);
             }
-            row
-        })
-        .collect()
+            rows.push(row);
+        }
+        rows
+    }
 }
 
 fn row_of(o: &Observation, sol: Result<Solution, skypol_solver::SolveError>, prior: Option<f64>) -> NavRow {
