@@ -1,10 +1,160 @@
-//! `skypol run` (not implemented yet).
+//! `skypol run [SCENARIO.toml] [--out DIR]`: the main job, one scenario end to end.
+//!
+//! Simulate -> (calibrate) -> solve with every method -> heading -> report. Without a scenario it
+//! runs the embedded default (`skies/default.toml`). With a `[sweep]` section it runs every point
+//! of the sweep (or the `--shard K/N` part of them) into `DIR/runs/run-NNNNN/` and writes the
+//! one-row-per-run table `DIR/results.csv`; `skypol merge` joins shard tables.
+
+use std::path::PathBuf;
+use std::time::Instant;
+
+use indicatif::{ProgressBar, ProgressStyle};
+use skypol_sim::io::{OutDirError, OutDirPolicy};
+use skypol_sim::run::{Progress, RunError, RunOptions, run_scenario};
+use skypol_sim::sweep::Shard;
+
+use crate::errors::bad_input;
+use crate::scenario_arg;
 
 /// Arguments of `skypol run`.
 #[derive(clap::Args, Debug)]
-pub struct Args {}
+pub struct Args {
+    /// Scenario file (TOML); the embedded default scenario when omitted.
+    pub scenario: Option<PathBuf>,
+    /// Output folder (created if needed; must be empty unless --force or --resume).
+    #[arg(long, default_value = "out/run")]
+    pub out: PathBuf,
+    /// Master seed, replacing the scenario's `sampling.seed`.
+    #[arg(long)]
+    pub seed: Option<u64>,
+    /// Write into a non-empty output folder, replacing files of the same name.
+    #[arg(long, conflicts_with = "resume")]
+    pub force: bool,
+    /// Sweeps: keep the runs already complete in the output folder and run only the missing ones.
+    #[arg(long)]
+    pub resume: bool,
+    /// Sweeps: run only the K-th of N deterministic parts (e.g. `--shard 3/8`; Slurm:
+    /// `--shard $((SLURM_ARRAY_TASK_ID + 1))/$SLURM_ARRAY_TASK_COUNT`).
+    #[arg(long)]
+    pub shard: Option<String>,
+    /// Sweeps: accept more runs than the sweep's `max_runs`.
+    #[arg(long)]
+    pub yes: bool,
+    /// No progress bars and no summary.
+    #[arg(long)]
+    pub quiet: bool,
+}
+
+/// Progress bars on stderr (hidden with `--quiet`).
+struct Bars {
+    bar: ProgressBar,
+    quiet: bool,
+}
+
+impl Progress for Bars {
+    fn start(&self, stage: &str, total: u64) {
+        if self.quiet {
+            return;
+        }
+        self.bar.reset();
+        self.bar.set_length(total);
+        self.bar.set_position(0);
+        self.bar.set_message(stage.to_string());
+        self.bar.set_style(
+            ProgressStyle::with_template(
+                "{msg:>22} {bar:40} {pos}/{len} [{elapsed_precise} < {eta_precise}]",
+            )
+            .unwrap_or_else(|_| ProgressStyle::default_bar()),
+        );
+    }
+    fn set(&self, done: u64) {
+        self.bar.set_position(done);
+    }
+    fn finish(&self) {
+        self.bar.finish_and_clear();
+    }
+}
+
+fn map_run_error(e: RunError) -> anyhow::Error {
+    match e {
+        RunError::OutDir(OutDirError::NotEmpty(_) | OutDirError::NotADir(_)) => bad_input(e.to_string()),
+        RunError::Input(i) => anyhow::Error::new(i),
+        other => anyhow::Error::new(other),
+    }
+}
 
 /// Runs `skypol run`.
-pub fn run(_args: Args) -> anyhow::Result<()> {
-    anyhow::bail!("`skypol run` is not implemented yet")
+pub fn run(args: Args) -> anyhow::Result<()> {
+    let (scenario, source) = scenario_arg::load(args.scenario.as_deref())?;
+    scenario_arg::validate(&scenario, &source)?;
+    let policy = if args.force {
+        OutDirPolicy::Overwrite
+    } else if args.resume {
+        OutDirPolicy::Resume
+    } else {
+        OutDirPolicy::RefuseNonEmpty
+    };
+    let bars =
+        Bars { bar: if args.quiet { ProgressBar::hidden() } else { ProgressBar::new(0) }, quiet: args.quiet };
+    let opts = RunOptions { policy, seed: args.seed, progress: &bars };
+    let start = Instant::now();
+    if scenario.sweep.is_some() {
+        let shard = match &args.shard {
+            Some(s) => Shard::parse(s)?,
+            None => Shard::all(),
+        };
+        let table = skypol_sim::sweep_run::run_sweep(&scenario, &source, &args.out, shard, args.yes, &opts)
+            .map_err(map_run_error)?;
+        if !args.quiet {
+            eprintln!(
+                "sweep: {} runs of shard {}/{} in {:.1} s; table {}",
+                table.n_runs,
+                shard.k,
+                shard.n,
+                start.elapsed().as_secs_f64(),
+                table.path.display()
+            );
+        }
+        return Ok(());
+    }
+    if args.shard.is_some() {
+        return Err(bad_input(format!("{source}: --shard needs a scenario with a [sweep] section")));
+    }
+    let summary = run_scenario(&scenario, &source, &args.out, &opts).map_err(map_run_error)?;
+    if !args.quiet {
+        let wall_s = start.elapsed().as_secs_f64();
+        eprintln!("{}", one_screen_summary(&summary, &args.out, wall_s));
+    }
+    Ok(())
+}
+
+/// The end-of-run summary: per method, heading and phi error figures, then where the files are.
+fn one_screen_summary(s: &skypol_sim::report::RunSummary, out: &std::path::Path, wall_s: f64) -> String {
+    let mut t = format!(
+        "skypol run: {} ({}), seed {}, {} samples in {:.2} s\n",
+        s.title, s.scenario_source, s.seed, s.n_samples, wall_s
+    );
+    if !s.calibration.is_empty() {
+        t.push_str(&format!("calibration: {}\n", s.calibration));
+    }
+    t.push_str("method      heading err deg: rms    p95    max  | phi err deg: rms    max  | flagged\n");
+    for m in &s.methods {
+        let (h, p) = (&m.heading_err_deg, &m.phi_err_deg);
+        t.push_str(&format!(
+            "{:<10} {:>21.3} {:>6.3} {:>6.3} | {:>16.3} {:>6.3} | {}\n",
+            format!("{}{}", m.method, if m.calibrated { " (cal)" } else { "" }),
+            h.rms,
+            h.p95_abs,
+            h.max_abs,
+            p.rms,
+            p.max_abs,
+            h.n_missing
+        ));
+    }
+    if !s.sample_flags.is_empty() {
+        let f: Vec<String> = s.sample_flags.iter().map(|(k, n)| format!("{k} {n}")).collect();
+        t.push_str(&format!("sample flags: {}\n", f.join(", ")));
+    }
+    t.push_str(&format!("report: {}", out.join("report.md").display()));
+    t
 }

@@ -12,15 +12,18 @@ pub mod dataset;
 pub mod error;
 pub mod heading;
 pub mod io;
+pub mod motion;
 pub mod navigate;
 pub mod protocol;
 pub mod report;
 pub mod reproduce;
+pub mod run;
 pub mod samples;
 pub mod scenario;
 pub mod seed;
 pub mod simulate;
 pub mod sweep;
+pub mod sweep_run;
 
 pub use error::InputError;
 pub use scenario::Scenario;

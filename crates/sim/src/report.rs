@@ -65,6 +65,8 @@ pub fn navigation_csv(methods: &[Method], rows: &[Vec<NavRow>]) -> Result<Vec<u8
 pub struct MethodSummary {
     /// CLI name of the method.
     pub method: String,
+    /// Whether the solver used the calibrated installation angles and biases.
+    pub calibrated: bool,
     /// Angle-of-polarization error, degrees.
     pub phi_err_deg: ErrorStats,
     /// Heading error, degrees.
@@ -76,10 +78,11 @@ pub struct MethodSummary {
 }
 
 impl MethodSummary {
-    /// Summarises one method's rows.
-    pub fn of(method: Method, rows: &[NavRow]) -> Self {
+    /// Summarises one method's rows (`calibrated`: whether the solver used a calibration).
+    pub fn of(method: Method, calibrated: bool, rows: &[NavRow]) -> Self {
         Self {
             method: method.name().into(),
+            calibrated,
             phi_err_deg: ErrorStats::of(rows.iter().map(|r| r.phi_err_rad.map(f64::to_degrees))),
             heading_err_deg: ErrorStats::of(rows.iter().map(|r| r.heading_err_rad.map(f64::to_degrees))),
             n_ambiguous: rows.iter().filter(|r| r.ambiguous).count(),
@@ -116,6 +119,10 @@ fn stat_cells(s: &ErrorStats) -> String {
     format!("{:.3} | {:.3} | {:.3} | {:.3} | {:.3}", s.max_abs, s.p95_abs, s.mean, s.std, s.rms)
 }
 
+fn label(m: &MethodSummary) -> String {
+    if m.calibrated { format!("{} (calibrated)", m.method) } else { m.method.clone() }
+}
+
 /// `report.md`: the summary as a short human-readable report.
 pub fn report_markdown(s: &RunSummary) -> String {
     let mut out = String::new();
@@ -132,7 +139,7 @@ pub fn report_markdown(s: &RunSummary) -> String {
     for m in &s.methods {
         out.push_str(&format!(
             "| {} | {} | {} | {} |\n",
-            m.method,
+            label(m),
             m.phi_err_deg.n,
             m.phi_err_deg.n_missing,
             stat_cells(&m.phi_err_deg)
@@ -145,7 +152,7 @@ pub fn report_markdown(s: &RunSummary) -> String {
     for m in &s.methods {
         out.push_str(&format!(
             "| {} | {} | {} | {} | {} | {} |\n",
-            m.method,
+            label(m),
             m.heading_err_deg.n,
             m.heading_err_deg.n_missing,
             m.n_ambiguous,

@@ -1,0 +1,314 @@
+//! `skypol run`: one scenario end to end.
+//!
+//! ```text
+//! scenario --validate--> sky (+ clouds), sensor, motion, sampling
+//!   [calibration phase: turntable under the lab source -> calib.json]
+//!   navigation phase: simulate (parallel, per-sample seeds) --stream--> samples.csv
+//!                     --in order--> solve (every method) -> heading -> navigation.csv
+//!   -> summary.json, report.md, PNG plots
+//! ```
+//!
+//! * Everything is validated before anything is written: a bad scenario leaves no output.
+//! * The simulation streams in blocks ([`crate::simulate::for_each_block`]): memory stays flat in
+//!   the run's duration except for the error series kept for the statistics and plots (8 bytes per
+//!   sample and method; plots are decimated).
+//! * The navigation sees only what real hardware gives (voltages, the IMU's pitch and roll, the
+//!   time and place for the sun) plus, for the statistics, the truth.
+//! * The first sample's heading prior is the motion's initial heading (a coarse compass); later
+//!   samples use the same method's previous heading.
+
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+use glam::DVec3;
+use skypol_solver::{Method, PolOpUnit};
+
+use crate::dataset::{self, flag_names, format_row, header_line};
+use crate::error::InputError;
+use crate::io::{AtomicFile, OutDirError, OutDirPolicy, prepare_out_dir, write_atomic};
+use crate::navigate::{NavConfig, NavRow, Navigator, Observation};
+use crate::report::{self, MethodSummary, RunSummary};
+use crate::scenario::Scenario;
+use crate::simulate::{SimInput, for_each_block};
+
+/// Progress reporting for long stages (the CLI shows bars; tests pass [`NoProgress`]).
+pub trait Progress: Sync {
+    /// A stage with `total` steps begins.
+    fn start(&self, stage: &str, total: u64);
+    /// `done` steps of the current stage are complete.
+    fn set(&self, done: u64);
+    /// The current stage is finished.
+    fn finish(&self);
+}
+
+/// No progress output.
+pub struct NoProgress;
+
+impl Progress for NoProgress {
+    fn start(&self, _: &str, _: u64) {}
+    fn set(&self, _: u64) {}
+    fn finish(&self) {}
+}
+
+/// Options of a run that are not part of the scenario.
+pub struct RunOptions<'a> {
+    /// What to do with an existing output folder.
+    pub policy: OutDirPolicy,
+    /// Replaces `sampling.seed` when given (`--seed`).
+    pub seed: Option<u64>,
+    /// Progress sink.
+    pub progress: &'a dyn Progress,
+}
+
+/// Why a run failed.
+#[derive(Debug, thiserror::Error)]
+pub enum RunError {
+    /// The scenario (or a file it names) is invalid; nothing was written.
+    #[error(transparent)]
+    Input(#[from] InputError),
+    /// The output folder cannot be used.
+    #[error(transparent)]
+    OutDir(#[from] OutDirError),
+    /// Writing an output failed.
+    #[error("cannot write `{path}`: {message}")]
+    Write {
+        /// The file.
+        path: PathBuf,
+        /// What failed.
+        message: String,
+    },
+}
+
+fn write_err(path: &Path) -> impl Fn(std::io::Error) -> RunError + '_ {
+    move |e| RunError::Write { path: path.to_path_buf(), message: e.to_string() }
+}
+
+/// Everything validated and built from a scenario, ready to simulate.
+pub struct Prepared {
+    /// The light field of the navigation phase (sky, with clouds if configured).
+    pub light: Box<dyn skypol_polar::LightField>,
+    /// The sun over the run.
+    pub sun: skypol_sky::SunSource,
+    /// The sensor.
+    pub sensor: skypol_sensor::Sensor,
+    /// The motion of the navigation phase.
+    pub motion: crate::motion::Motion,
+    /// The sampling plan.
+    pub sampling: crate::scenario::sampling::Sampling,
+    /// Start of the run, s since the Unix epoch.
+    pub t0_unix_s: f64,
+    /// Start of the run, UTC.
+    pub t0_utc: chrono::DateTime<chrono::Utc>,
+}
+
+/// Validates a scenario and builds every physics object of its navigation phase.
+pub fn prepare(scenario: &Scenario, source: &str, seed: Option<u64>) -> Result<Prepared, InputError> {
+    let mut sampling = scenario.sampling.build(source)?;
+    if let Some(s) = seed {
+        sampling.seed = s;
+    }
+    let sensor = scenario.sensor.build(source)?;
+    scenario.sampling.check_against(source, &sensor)?;
+    let motion = scenario.motion.build(source, sampling.seed)?;
+    motion.check_covers(source, sampling.last_t_s())?;
+    let duration_s = sampling.last_t_s() + 1.0;
+    let (light, site, t0_unix_s) = scenario.sky.build_for_site(&scenario.site, duration_s, source)?;
+    let delta_t_s = scenario.site.delta_t_s(source)?;
+    let track = skypol_sky::SunTrack::new(&site, t0_unix_s, t0_unix_s + duration_s, delta_t_s)
+        .map_err(|e| InputError::new(source, "site.start_utc", &scenario.site.start_utc, e.to_string()))?;
+    let sun = skypol_sky::SunSource::from(track);
+    let light = match &scenario.clouds {
+        Some(c) => c.wrap(light, sun.clone(), source)?,
+        None => light,
+    };
+    let t0_utc = crate::scenario::site::parse_utc(source, "site.start_utc", &scenario.site.start_utc)?;
+    Ok(Prepared { light, sun, sensor, motion, sampling, t0_unix_s, t0_utc })
+}
+
+/// The installation angles the solver assumes: the sensor's nominal ones (what a user of the real
+/// hardware knows before calibration).
+pub fn nominal_units(sensor: &skypol_sensor::Sensor) -> Vec<PolOpUnit> {
+    sensor
+        .params()
+        .units
+        .iter()
+        .map(|u| {
+            PolOpUnit::from_deg(u.alpha_nominal_rad[0].to_degrees(), u.alpha_nominal_rad[1].to_degrees())
+        })
+        .collect()
+}
+
+/// One method's error series (for plots), decimated to at most this many points.
+const PLOT_POINTS: usize = 4000;
+
+/// Runs a scenario end to end into `out_dir`. Returns the summary (also written as `summary.json`).
+pub fn run_scenario(
+    scenario: &Scenario,
+    source: &str,
+    out_dir: &Path,
+    opts: &RunOptions<'_>,
+) -> Result<RunSummary, RunError> {
+    let prep = prepare(scenario, source, opts.seed)?;
+    prepare_out_dir(out_dir, opts.policy)?;
+    let methods = Method::ALL.to_vec();
+    let n_units = prep.sensor.n_units();
+    let nav_cfg = NavConfig {
+        units: nominal_units(&prep.sensor),
+        biases_v: vec![0.0; n_units],
+        methods: methods.clone(),
+        initial_prior_rad: Some(prep.motion.nominal_hpr_rad(0.0)[0]),
+    };
+    let mut navigator = Navigator::new(nav_cfg);
+    let input = SimInput {
+        sensor: &prep.sensor,
+        light: prep.light.as_ref(),
+        sun: Some(&prep.sun),
+        motion: &prep.motion,
+        sampling: prep.sampling,
+        t0_unix_s: prep.t0_unix_s,
+    };
+
+    let samples_path = out_dir.join("samples.csv");
+    let nav_path = out_dir.join("navigation.csv");
+    let mut samples = AtomicFile::create(&samples_path).map_err(write_err(&samples_path))?;
+    samples.write_all(header_line(n_units).as_bytes()).map_err(write_err(&samples_path))?;
+    let mut nav_rows: Vec<Vec<NavRow>> = vec![Vec::new(); methods.len()];
+    let mut zenith_dop: Vec<(f64, f64)> = Vec::new();
+    let names = flag_names();
+    let mut flag_counts = vec![0usize; names.len()];
+    let n = prep.sampling.n_samples;
+    let stride = (n as usize).div_ceil(PLOT_POINTS).max(1);
+    let t0 = prep.t0_utc;
+    opts.progress.start("simulate + navigate", n);
+    for_each_block(
+        &input,
+        |row| {
+            let mut line = String::with_capacity(400);
+            format_row(row, t0, &mut line);
+            let (ip, ir) = row.imu_pitch_roll_rad;
+            let obs = Observation {
+                t_s: row.t_s,
+                voltages_v: row.sample.volts_v.clone(),
+                sun_world: row.sun.map_or(DVec3::NEG_Z, |s| s.dir_world()),
+                pitch_imu_rad: ip,
+                roll_imu_rad: ir,
+                heading_true_rad: Some(row.hpr_rad[0]),
+                phi_true_rad: row.sample.phi_true_rad.is_finite().then_some(row.sample.phi_true_rad),
+            };
+            (line, obs, row.flags, row.sample.d_true, row.index)
+        },
+        |start, block| -> Result<(), RunError> {
+            for (line, obs, flags, d_true, index) in &block {
+                samples.write_all(line.as_bytes()).map_err(write_err(&samples_path))?;
+                for (c, (bit, _)) in flag_counts.iter_mut().zip(&names) {
+                    if flags & bit != 0 {
+                        *c += 1;
+                    }
+                }
+                for (rows, r) in nav_rows.iter_mut().zip(navigator.push(obs)) {
+                    rows.push(r);
+                }
+                if (*index as usize).is_multiple_of(stride) {
+                    zenith_dop.push((obs.t_s, *d_true));
+                }
+            }
+            opts.progress.set(start + block.len() as u64);
+            Ok(())
+        },
+    )?;
+    samples.commit().map_err(write_err(&samples_path))?;
+    opts.progress.finish();
+
+    let manifest = dataset::manifest(
+        &input,
+        &prep.sensor,
+        t0,
+        serde_json::json!({ "scenario_source": source, "scenario": scenario }),
+    );
+    let manifest_path = out_dir.join("manifest.json");
+    let text = serde_json::to_string_pretty(&manifest).unwrap_or_default() + "\n";
+    write_atomic(&manifest_path, text.as_bytes()).map_err(write_err(&manifest_path))?;
+
+    let nav_bytes = report::navigation_csv(&methods, &nav_rows)
+        .map_err(|e| RunError::Write { path: nav_path.clone(), message: e.to_string() })?;
+    write_atomic(&nav_path, &nav_bytes).map_err(write_err(&nav_path))?;
+
+    let mut files = vec!["samples.csv".to_string(), "manifest.json".into(), "navigation.csv".into()];
+    files.extend(write_plots(out_dir, &methods, &nav_rows, &zenith_dop, stride)?);
+    files.push("summary.json".into());
+    files.push("report.md".into());
+
+    let summary = RunSummary {
+        title: scenario.title.clone().unwrap_or_else(|| "untitled scenario".into()),
+        scenario_source: source.to_string(),
+        seed: prep.sampling.seed,
+        n_samples: n as usize,
+        methods: methods.iter().zip(&nav_rows).map(|(m, r)| MethodSummary::of(*m, false, r)).collect(),
+        sample_flags: names
+            .iter()
+            .zip(&flag_counts)
+            .filter(|(_, c)| **c > 0)
+            .map(|((_, name), c)| (name.to_string(), *c))
+            .collect(),
+        calibration: String::new(),
+        files,
+    };
+    let json_path = out_dir.join("summary.json");
+    let json = serde_json::to_string_pretty(&summary).unwrap_or_default() + "\n";
+    write_atomic(&json_path, json.as_bytes()).map_err(write_err(&json_path))?;
+    let md_path = out_dir.join("report.md");
+    write_atomic(&md_path, report::report_markdown(&summary).as_bytes()).map_err(write_err(&md_path))?;
+    Ok(summary)
+}
+
+/// Heading error, phi error and zenith DoP vs time, as PNG line plots. Returns the file names.
+fn write_plots(
+    out_dir: &Path,
+    methods: &[Method],
+    rows: &[Vec<NavRow>],
+    zenith_dop: &[(f64, f64)],
+    stride: usize,
+) -> Result<Vec<String>, RunError> {
+    use skypol_render::plot::{LinePlot, render_png};
+    let series = |f: &dyn Fn(&NavRow) -> Option<f64>| -> Vec<(String, Vec<(f64, f64)>)> {
+        methods
+            .iter()
+            .zip(rows)
+            .map(|(m, r)| {
+                let pts =
+                    r.iter().step_by(stride).filter_map(|x| f(x).map(|e| (x.t_s, e.to_degrees()))).collect();
+                (m.label().to_string(), pts)
+            })
+            .collect()
+    };
+    let mut plots = vec![
+        (
+            "heading_error.png",
+            LinePlot::new("Heading error vs time", "time (s)", "heading error (deg)"),
+            series(&|r| r.heading_err_rad),
+        ),
+        (
+            "phi_error.png",
+            LinePlot::new("Angle-of-polarization error vs time", "time (s)", "phi error (deg)"),
+            series(&|r| r.phi_err_rad),
+        ),
+        (
+            "zenith_dop.png",
+            LinePlot::new("Degree of polarization seen by the sensor (truth)", "time (s)", "DoP"),
+            vec![("DoP".to_string(), zenith_dop.to_vec())],
+        ),
+    ];
+    let mut names = Vec::new();
+    for (name, plot, series) in plots.drain(..) {
+        let mut plot = plot;
+        for (label, pts) in series {
+            plot = plot.with_series(label, pts);
+        }
+        let path = out_dir.join(name);
+        let png = render_png(&plot, 960, 540)
+            .map_err(|e| RunError::Write { path: path.clone(), message: e.to_string() })?;
+        write_atomic(&path, &png).map_err(write_err(&path))?;
+        names.push(name.to_string());
+    }
+    Ok(names)
+}
