@@ -18,6 +18,10 @@ use crate::error::InputError;
 /// NREL SPA's supported years (Reda & Andreas 2004).
 pub const SPA_YEARS: (i32, i32) = (-2000, 6000);
 
+/// Default Delta T = TT - UT1, seconds: about 69 s through the 2020s (IERS Bulletin A; 69.2 s in
+/// 2020, 69.1 s in 2024).
+pub const DEFAULT_DELTA_T_S: f64 = 69.0;
+
 /// The `[site]` section.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -46,7 +50,7 @@ impl Default for SiteConfig {
             altitude_m: 50.0,
             pressure_hpa: None,
             temperature_c: None,
-            delta_t_s: 69.0,
+            delta_t_s: DEFAULT_DELTA_T_S,
             start_utc: "2014-06-21T02:00:00Z".to_string(),
         }
     }
@@ -98,6 +102,20 @@ pub fn parse_utc(source: &str, key: &str, text: &str) -> Result<DateTime<Utc>, I
 }
 
 impl SiteConfig {
+    /// Checks every key (`site.latitude_deg`, ..., `site.start_utc`); the error names the key, the
+    /// value and the allowed range.
+    pub fn validate(&self, source: &str) -> Result<(), InputError> {
+        self.build(source).map(|_| ())
+    }
+
+    /// The validated physics site and the start time `t0_unix_s` (s since the Unix epoch).
+    /// Delta T is [`SiteConfig::delta_t_s`] (the physics [`Site`] does not carry it).
+    pub fn build(&self, source: &str) -> Result<(Site, f64), InputError> {
+        let site = self.to_site(source)?;
+        self.delta_t_s(source)?;
+        Ok((site, self.start_unix_s(source)?))
+    }
+
     /// The validated physics site (radians inside).
     pub fn to_site(&self, source: &str) -> Result<Site, InputError> {
         let lat = check_range(source, "site.latitude_deg", self.latitude_deg, -90.0, 90.0, "deg")?;
@@ -155,6 +173,28 @@ mod tests {
         assert!((s.pressure_hpa - 1007.3).abs() < 0.1, "{}", s.pressure_hpa);
         assert!((s.temperature_c - 14.675).abs() < 1e-9);
         assert_eq!(parse("").unwrap(), c);
+        c.validate("x").unwrap();
+        let (site, t0) = c.build("x").unwrap();
+        assert_eq!(site, s);
+        // 2014-06-21T02:00:00Z.
+        assert_eq!(t0, 1_403_316_000.0);
+    }
+
+    #[test]
+    fn validate_names_each_bad_key() {
+        for (text, key) in [
+            ("latitude_deg = -90.5", "site.latitude_deg"),
+            ("longitude_deg = 200", "site.longitude_deg"),
+            ("altitude_m = -1000", "site.altitude_m"),
+            ("pressure_hpa = 0", "site.pressure_hpa"),
+            ("temperature_c = 80", "site.temperature_c"),
+            ("delta_t_s = nan", "site.delta_t_s"),
+            ("start_utc = \"2014-06-21 02:00\"", "site.start_utc"),
+        ] {
+            let e = parse(text).unwrap().validate("f.toml").unwrap_err();
+            assert_eq!((e.source.as_str(), e.key.as_str()), ("f.toml", key), "{text}: {e}");
+            assert!(e.to_string().contains(key), "{e}");
+        }
     }
 
     #[test]
