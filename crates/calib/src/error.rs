@@ -10,7 +10,7 @@ pub enum CalibError {
     #[error("calibration data: {0}")]
     Shape(String),
     /// A NaN or infinite voltage or rotation.
-    #[error("calibration data: measurement {row}: {what} is not finite")]
+    #[error("calibration data: measurement {} (1-based): {what} is not finite", .row + 1)]
     NonFinite {
         /// Measurement index (0-based).
         row: usize,
@@ -70,7 +70,7 @@ pub enum CalibError {
         history: Vec<IterationRecord>,
     },
     /// The LS angle system became degenerate or non-finite at some measurement.
-    #[error("iteration {iteration}: measurement {row}: the LS angle is undefined (det(A^T A) = 0 or not finite){}", fmt_history(.history))]
+    #[error("iteration {iteration}: measurement {} (1-based): the LS angle is undefined (det(A^T A) = 0 or not finite){}", .row + 1, fmt_history(.history))]
     Degenerate {
         /// Iteration at which it happened.
         iteration: usize,
