@@ -4,7 +4,8 @@
 //! Stokes vectors):
 //!
 //! * `sky_batch_4096`: one thread, a batch of 4096 random upper-hemisphere directions, for
-//!   `RayleighSky` with 1 and 55 bands and `BerrySky` with 1 and 55 bands.
+//!   `RayleighSky` with 1 and 55 bands, `BerrySky` with 1 and 55 bands, and the default
+//!   `CloudLayer` (cover 0.4) over the Rayleigh sky with 1 and 55 bands.
 //! * `sky_1m_all_threads`: 1 M random upper-hemisphere directions split into batches of 4096 over
 //!   rayon's pool (all cores), 1 band and 55 bands (issue 2's benchmark).
 //!
@@ -19,7 +20,9 @@ use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
 use skypol_polar::{LightField, SpectralBands, StokesBatch};
-use skypol_sky::{BerrySky, NeutralPointSeparation, RayleighSky, Site, SkyParams, SunPosition};
+use skypol_sky::{
+    BerrySky, CloudLayer, CloudParams, NeutralPointSeparation, RayleighSky, Site, SkyParams, SunPosition,
+};
 
 /// `n` directions uniform in solid angle over the upper hemisphere (z = cos theta uniform).
 fn hemisphere(n: usize, seed: u64) -> Vec<DVec3> {
@@ -59,6 +62,11 @@ fn berry(n_bands: usize) -> BerrySky {
         .expect("valid sky")
 }
 
+/// Scattered cumulus (the default layer, cover 0.4) over `inner`.
+fn clouds(inner: RayleighSky) -> CloudLayer<RayleighSky> {
+    CloudLayer::new(inner, sun().into(), CloudParams::default()).expect("valid clouds")
+}
+
 fn batch_4096(c: &mut Criterion) {
     let views = hemisphere(4096, 1);
     let mut group = c.benchmark_group("sky_batch_4096");
@@ -68,6 +76,8 @@ fn batch_4096(c: &mut Criterion) {
         ("rayleigh".into(), Box::new(rayleigh(55))),
         ("berry".into(), Box::new(berry(1))),
         ("berry".into(), Box::new(berry(55))),
+        ("rayleigh_clouds".into(), Box::new(clouds(rayleigh(1)))),
+        ("rayleigh_clouds".into(), Box::new(clouds(rayleigh(55)))),
     ];
     for (name, field) in &models {
         let nb = field.bands().len();
