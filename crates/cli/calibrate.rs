@@ -1,10 +1,204 @@
-//! `skypol calibrate` (not implemented yet).
+//! `skypol calibrate SAMPLES.csv --rotation-column COLUMN [--method gn|lm|lssvm] [--max-iter N]
+//! [--tol X] --out CALIB.json`: installation-angle errors and voltage biases from turntable data
+//! (Xian et al. 2014, sec. 3).
+//!
+//! Input: a samples CSV ([`skypol_sim::samples`]: `v1_v..vN_v` in volts) with a column holding,
+//! for every sample, the known change of the input angle of polarization in the body frame
+//! relative to the reference position, `Delta phi_k` (paper eq. 22), in degrees (or radians with
+//! `--rotation-unit rad`). A turntable that turns the sensor by +theta (counter-clockwise seen
+//! from above) changes the body-frame input angle by -theta: pass `--negate-rotation` if the
+//! column logs the table angle. Nominal installation angles: `--nominal-deg` or the default
+//! layout `alpha_i1 = (i - 1) 180 deg / N`, `alpha_i2 = alpha_i1 + 90 deg` (paper eq. 3 for N = 3).
+//!
+//! Output: `calib.json` ([`skypol_sim::calibfile`]), written atomically only on success.
+//! Exit codes: 2 for bad input (missing column, NaN, too few positions, all at one angle),
+//! 3 when the iteration does not converge (the message carries the iteration history).
+
+use std::path::PathBuf;
+
+use anyhow::Context;
+use skypol_calib::{CalibConfig, CalibData, CalibError, LsSvm, LsSvmConfig, Method, calibrate};
+use skypol_sim::calibfile::{CalibFile, DataSource};
+use skypol_sim::samples::read_samples;
+
+use crate::errors::{Diverged, bad_input};
 
 /// Arguments of `skypol calibrate`.
 #[derive(clap::Args, Debug)]
-pub struct Args {}
+pub struct Args {
+    /// Samples CSV with columns v1_v..vN_v and the rotation column.
+    pub samples: PathBuf,
+    /// Column with the known input-angle change Delta phi of each sample (degrees by default).
+    #[arg(long)]
+    pub rotation_column: String,
+    /// Unit of the rotation column: deg or rad.
+    #[arg(long, default_value = "deg")]
+    pub rotation_unit: String,
+    /// The rotation column logs the turntable angle (counter-clockwise from above); negate it to
+    /// get the body-frame input-angle change.
+    #[arg(long)]
+    pub negate_rotation: bool,
+    /// gn (the paper's iterative least squares), lm (Levenberg-Marquardt, wider basin), lssvm
+    /// (Zhao's LS-SVM error curve, baseline).
+    #[arg(long, default_value = "gn")]
+    pub method: String,
+    /// Iteration limit (gn, lm).
+    #[arg(long, default_value_t = 50)]
+    pub max_iter: usize,
+    /// Success when the indicator e (paper eq. 33) falls below this (gn, lm).
+    #[arg(long, default_value_t = 1e-12)]
+    pub tol: f64,
+    /// Nominal installation angles in degrees, `a11,a12,a21,a22,...` (2 per unit).
+    #[arg(long, value_delimiter = ',', allow_hyphen_values = true)]
+    pub nominal_deg: Option<Vec<f64>>,
+    /// Output calibration file (JSON).
+    #[arg(long)]
+    pub out: PathBuf,
+    /// No summary on stderr.
+    #[arg(long)]
+    pub quiet: bool,
+}
+
+fn nominal_rad(args: &Args, n_units: usize) -> anyhow::Result<Vec<[f64; 2]>> {
+    match &args.nominal_deg {
+        None => Ok(skypol_solver::evenly_spaced_units(n_units)
+            .iter()
+            .map(|u| [u.alpha1_rad, u.alpha2_rad])
+            .collect()),
+        Some(v) => {
+            if v.len() != 2 * n_units || v.iter().any(|x| !x.is_finite()) {
+                return Err(bad_input(format!(
+                    "--nominal-deg: got {} values {v:?}; need 2 finite angles per unit ({} for the {n_units} units in {})",
+                    v.len(),
+                    2 * n_units,
+                    args.samples.display()
+                )));
+            }
+            Ok(v.chunks(2).map(|c| [c[0].to_radians(), c[1].to_radians()]).collect())
+        }
+    }
+}
+
+/// A calibration error as the CLI reports it: divergence (exit 3) or bad input (exit 2).
+fn calib_error(e: CalibError, samples: &std::path::Path) -> anyhow::Error {
+    let msg = format!("calibrate {}: {e}", samples.display());
+    if e.is_divergence() { anyhow::Error::new(Diverged(msg)) } else { bad_input(msg) }
+}
 
 /// Runs `skypol calibrate`.
-pub fn run(_args: Args) -> anyhow::Result<()> {
-    anyhow::bail!("`skypol calibrate` is not implemented yet")
+pub fn run(args: Args) -> anyhow::Result<()> {
+    let method = match args.method.as_str() {
+        "gn" => Some(Method::GaussNewton),
+        "lm" => Some(Method::LevenbergMarquardt),
+        "lssvm" => None,
+        other => return Err(bad_input(format!("--method: `{other}`; choose one of gn, lm, lssvm"))),
+    };
+    let scale = match args.rotation_unit.as_str() {
+        "deg" => std::f64::consts::PI / 180.0,
+        "rad" => 1.0,
+        other => return Err(bad_input(format!("--rotation-unit: `{other}`; choose deg or rad"))),
+    } * if args.negate_rotation { -1.0 } else { 1.0 };
+    if !(args.tol.is_finite() && args.tol >= 0.0) {
+        return Err(bad_input(format!("--tol: {}; need a finite number >= 0", args.tol)));
+    }
+    if args.max_iter == 0 {
+        return Err(bad_input("--max-iter: 0; need at least 1 iteration"));
+    }
+    let samples = read_samples(&args.samples)?;
+    let rotation = samples.require_column(&args.rotation_column, "--rotation-column")?;
+    let n_units = samples.n_units();
+    let nominal = nominal_rad(&args, n_units)?;
+    let data = CalibData {
+        n_units,
+        rotations_rad: rotation.iter().map(|r| r * scale).collect(),
+        voltages_v: samples.all_voltages_v().to_vec(),
+    };
+    let source = DataSource {
+        path: args.samples.display().to_string(),
+        rotation_column: Some(args.rotation_column.clone()),
+        n_measurements: data.len(),
+        n_distinct_angles: data.distinct_angles(),
+    };
+    let file = match method {
+        Some(m) => {
+            let cfg = CalibConfig {
+                method: m,
+                max_iterations: args.max_iter,
+                threshold: args.tol,
+                ..Default::default()
+            };
+            let cal = calibrate(&data, &nominal, &cfg).map_err(|e| calib_error(e, &args.samples))?;
+            if !args.quiet {
+                eprintln!("{}", summary(&cal));
+            }
+            CalibFile::from_calibration(&cal, &nominal, &args.method, source)
+        }
+        None => {
+            if data.rotations_rad.iter().any(|r| !r.is_finite()) {
+                let row = data.rotations_rad.iter().position(|r| !r.is_finite()).unwrap_or(0);
+                return Err(bad_input(format!(
+                    "{}: row {}, column `{}`: not a finite number",
+                    args.samples.display(),
+                    row + 1,
+                    args.rotation_column
+                )));
+            }
+            let model = LsSvm::train(&data, &nominal, &LsSvmConfig::default())
+                .map_err(|e| calib_error(e, &args.samples))?;
+            if !args.quiet {
+                eprintln!(
+                    "LS-SVM error curve trained on {} of {} samples (kernel width {}, no reference angle: zero-mean errors)",
+                    model.x_rad.len(),
+                    data.len(),
+                    model.sigma
+                );
+            }
+            CalibFile::from_lssvm(&model, &nominal, source)
+        }
+    };
+    file.save(&args.out).with_context(|| format!("writing {}", args.out.display()))?;
+    if !args.quiet {
+        eprintln!("wrote {}", args.out.display());
+    }
+    Ok(())
+}
+
+/// Human-readable summary: final parameters with standard errors, and the indicator history.
+fn summary(cal: &skypol_calib::Calibration) -> String {
+    let p = &cal.params;
+    let se = cal.last().standard_errors();
+    let mut s = format!(
+        "calibration converged ({:?}) after {} iterations on {} measurements at {} distinct angles\n",
+        cal.stop,
+        cal.history.len() - 1,
+        cal.n_measurements,
+        cal.n_distinct_angles
+    );
+    for (i, (e, es)) in p.eps_rad.iter().zip(&se.eps_rad).enumerate() {
+        for j in 0..2 {
+            if i == 0 && j == 0 {
+                continue;
+            }
+            s.push_str(&format!(
+                "  eps_{}{} = {:9.4} +- {:.4} deg\n",
+                i + 1,
+                j + 1,
+                e[j].to_degrees(),
+                es[j].to_degrees()
+            ));
+        }
+    }
+    for (i, (b, bs)) in p.biases_v.iter().zip(&se.biases_v).enumerate() {
+        s.push_str(&format!("  b_{}    = {:9.4} +- {:.4} mV\n", i + 1, b * 1e3, bs * 1e3));
+    }
+    s.push_str(&format!(
+        "  phi_0  = {:9.4} +- {:.4} deg\n",
+        p.phi0_rad.to_degrees(),
+        se.phi0_rad.to_degrees()
+    ));
+    s.push_str("  indicator:");
+    for r in &cal.history {
+        s.push_str(&format!(" {:.3e}", r.indicator));
+    }
+    s
 }
