@@ -16,7 +16,8 @@ pub fn load(path: Option<&Path>) -> anyhow::Result<(Scenario, String)> {
     }
 }
 
-/// Validates every section that has a validator (turning it into physics types and back).
-pub fn validate(_scenario: &Scenario, _source: &str) -> anyhow::Result<()> {
+/// Validates every section and the scenario as a whole ([`Scenario::validate`]).
+pub fn validate(scenario: &Scenario, source: &str) -> anyhow::Result<()> {
+    scenario.validate(source)?;
     Ok(())
 }

@@ -221,8 +221,8 @@ mod tests {
             seed: 7,
             n_samples: 2,
             methods: vec![
-                MethodSummary::of(Method::LeastSquares, &rows),
-                MethodSummary::of(Method::Zhao, &rows),
+                MethodSummary::of(Method::LeastSquares, false, &rows),
+                MethodSummary::of(Method::Zhao, false, &rows),
             ],
             sample_flags: vec![],
             calibration: String::new(),

@@ -74,6 +74,28 @@ impl Scenario {
         Self::parse(&text, &source)
     }
 
+    /// Validates every section (each error names the key, the value and what is allowed), then
+    /// builds the physics objects once to check what only shows in combination (the sample rate
+    /// against the sensor's channel scan, a trajectory that must cover the run), and, for a sweep,
+    /// every expanded run. Nothing is written.
+    pub fn validate(&self, source: &str) -> Result<(), InputError> {
+        self.site.validate(source)?;
+        self.sky.validate(source)?;
+        if let Some(c) = &self.clouds {
+            c.validate(source)?;
+        }
+        self.sensor.validate(source)?;
+        self.motion.validate(source)?;
+        self.sampling.validate(source)?;
+        if self.sweep.is_some() {
+            for run in crate::sweep::expand(self, source, self.sampling.seed)? {
+                crate::run::prepare(&run.scenario, source, Some(run.seed))?;
+            }
+            return Ok(());
+        }
+        crate::run::prepare(self, source, None).map(|_| ())
+    }
+
     /// The embedded default scenario.
     pub fn default_scenario() -> Self {
         Self::parse(DEFAULT_SCENARIO_TOML, DEFAULT_SCENARIO_NAME)
@@ -102,6 +124,31 @@ mod tests {
             }
         }
         assert!(n >= 1, "no scenario files in {}", dir.display());
+    }
+
+    #[test]
+    fn every_file_in_skies_validates() {
+        let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../skies");
+        for entry in std::fs::read_dir(&dir).unwrap() {
+            let p = entry.unwrap().path();
+            if p.extension().is_some_and(|e| e == "toml") {
+                let s = Scenario::load(&p).unwrap();
+                s.validate(&p.display().to_string()).unwrap_or_else(|e| panic!("{e}"));
+            }
+        }
+    }
+
+    /// A value out of range in any section is reported with the file and the dotted key.
+    #[test]
+    fn out_of_range_values_name_file_and_key() {
+        for (text, key) in [
+            ("[site]\nlatitude_deg = 95.0\n", "site.latitude_deg"),
+            ("[sampling]\nrate_hz = -1.0\n", "sampling.rate_hz"),
+        ] {
+            let err = Scenario::parse(text, "x.toml").unwrap().validate("x.toml").unwrap_err();
+            assert_eq!(err.source, "x.toml");
+            assert_eq!(err.key, key, "{err}");
+        }
     }
 
     #[test]
