@@ -1,0 +1,206 @@
+//! End-to-end tests of `skypol run`, `skypol check` and `skypol merge`: the binary as a user runs
+//! it. Scenarios are kept short (a few seconds of samples) so the suite stays fast.
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn skypol() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_skypol"))
+}
+
+fn run_ok(cmd: &mut Command) -> Output {
+    let out = cmd.output().expect("skypol starts");
+    assert!(
+        out.status.success(),
+        "skypol failed ({:?}):\nstdout: {}\nstderr: {}",
+        out.status,
+        String::from_utf8_lossy(&out.stdout),
+        String::from_utf8_lossy(&out.stderr)
+    );
+    out
+}
+
+/// Every file under `dir` (relative path -> bytes).
+fn tree(dir: &Path) -> BTreeMap<PathBuf, Vec<u8>> {
+    fn walk(root: &Path, dir: &Path, out: &mut BTreeMap<PathBuf, Vec<u8>>) {
+        for e in std::fs::read_dir(dir).unwrap() {
+            let p = e.unwrap().path();
+            if p.is_dir() {
+                walk(root, &p, out);
+            } else {
+                out.insert(p.strip_prefix(root).unwrap().to_path_buf(), std::fs::read(&p).unwrap());
+            }
+        }
+    }
+    let mut out = BTreeMap::new();
+    walk(dir, dir, &mut out);
+    out
+}
+
+const SHORT: &str = r#"
+title = "short test run"
+[sampling]
+rate_hz = 20.0
+duration_s = 3.0
+seed = 11
+"#;
+
+fn write_scenario(dir: &Path, name: &str, text: &str) -> PathBuf {
+    let p = dir.join(name);
+    std::fs::write(&p, text).unwrap();
+    p
+}
+
+/// The main job on the embedded default scenario writes the documented files, complete (no
+/// temporary files left), and the summary has every method with heading errors.
+#[test]
+fn default_run_writes_complete_outputs() {
+    let tmp = tempfile::tempdir().unwrap();
+    let out = tmp.path().join("run");
+    run_ok(skypol().args(["run", "--quiet", "--out"]).arg(&out));
+    for f in
+        ["samples.csv", "manifest.json", "navigation.csv", "summary.json", "report.md", "heading_error.png"]
+    {
+        assert!(out.join(f).is_file(), "missing {f}");
+    }
+    let files = tree(&out);
+    assert!(files.keys().all(|p| !p.to_string_lossy().ends_with(".partial")), "{:?}", files.keys());
+    let summary: serde_json::Value = serde_json::from_slice(&files[Path::new("summary.json")]).unwrap();
+    let methods = summary["methods"].as_array().unwrap();
+    let names: Vec<&str> = methods.iter().map(|m| m["method"].as_str().unwrap()).collect();
+    for m in ["lambrinos", "zhao", "ls", "wls"] {
+        assert!(names.contains(&m), "{names:?}");
+    }
+    for m in methods {
+        assert!(m["heading_err_deg"]["n"].as_u64().unwrap() > 0, "{m}");
+    }
+    // The samples file has one row per sample plus the header.
+    let n = summary["n_samples"].as_u64().unwrap() as usize;
+    let csv = String::from_utf8(files[Path::new("samples.csv")].clone()).unwrap();
+    assert_eq!(csv.lines().count(), n + 1);
+}
+
+/// A scenario with a bad value: exit code 2, one line naming the file and the key, and no output
+/// folder created.
+#[test]
+fn bad_scenario_exits_2_and_writes_nothing() {
+    let tmp = tempfile::tempdir().unwrap();
+    let scn = write_scenario(tmp.path(), "bad.toml", "[site]\nlatitude_deg = 95.0\n");
+    let out = tmp.path().join("run");
+    let o = skypol().arg("run").arg(&scn).arg("--out").arg(&out).output().unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("bad.toml") && err.contains("site.latitude_deg") && err.contains("95"), "{err}");
+    assert!(!out.exists(), "nothing written for a bad scenario");
+
+    let typo = write_scenario(tmp.path(), "typo.toml", "[sampling]\nrate_hzz = 5.0\n");
+    let o = skypol().arg("check").arg(&typo).output().unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("rate_hzz"));
+}
+
+/// A non-empty output folder is refused (exit 2) unless --force.
+#[test]
+fn non_empty_output_folder_needs_force() {
+    let tmp = tempfile::tempdir().unwrap();
+    let scn = write_scenario(tmp.path(), "short.toml", SHORT);
+    let out = tmp.path().join("run");
+    std::fs::create_dir_all(&out).unwrap();
+    std::fs::write(out.join("precious.txt"), b"keep").unwrap();
+    let o = skypol().arg("run").arg(&scn).arg("--quiet").arg("--out").arg(&out).output().unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("--force"));
+    assert!(!out.join("samples.csv").exists());
+    run_ok(skypol().arg("run").arg(&scn).args(["--quiet", "--force", "--out"]).arg(&out));
+    assert!(out.join("samples.csv").is_file());
+    assert_eq!(std::fs::read(out.join("precious.txt")).unwrap(), b"keep");
+}
+
+/// The same seeded scenario gives the same bytes in every output file at 1, 2 and 8 threads.
+#[test]
+fn outputs_are_identical_at_any_thread_count() {
+    let tmp = tempfile::tempdir().unwrap();
+    let scn = write_scenario(tmp.path(), "short.toml", SHORT);
+    let mut trees = Vec::new();
+    for threads in ["1", "2", "8"] {
+        let out = tmp.path().join(format!("run-{threads}"));
+        run_ok(
+            skypol()
+                .env("RAYON_NUM_THREADS", threads)
+                .arg("run")
+                .arg(&scn)
+                .arg("--quiet")
+                .arg("--out")
+                .arg(&out),
+        );
+        trees.push(tree(&out));
+    }
+    assert!(trees[0].len() >= 6);
+    for t in &trees[1..] {
+        assert_eq!(t.keys().collect::<Vec<_>>(), trees[0].keys().collect::<Vec<_>>());
+        for (k, v) in t {
+            assert!(v == &trees[0][k], "{} differs between thread counts", k.display());
+        }
+    }
+}
+
+const SWEEP: &str = r#"
+title = "sweep test"
+[sampling]
+rate_hz = 10.0
+duration_s = 2.0
+seed = 5
+[sweep]
+design = "grid"
+repeats = 2
+[sweep.grid]
+"sky.d_max" = [0.6, 0.8]
+"#;
+
+/// A sweep run as 1 shard and as 3 shards merged gives the byte-identical table, and every run's
+/// folder is identical too.
+#[test]
+fn sharded_sweep_merges_to_the_unsharded_result() {
+    let tmp = tempfile::tempdir().unwrap();
+    let scn = write_scenario(tmp.path(), "sweep.toml", SWEEP);
+    let whole = tmp.path().join("whole");
+    run_ok(skypol().arg("run").arg(&scn).arg("--quiet").arg("--out").arg(&whole));
+    let table = std::fs::read_to_string(whole.join("results.csv")).unwrap();
+    assert_eq!(table.lines().count(), 1 + 4, "{table}");
+    let mut parts = Vec::new();
+    for k in 1..=3 {
+        let out = tmp.path().join(format!("shard-{k}"));
+        run_ok(
+            skypol().arg("run").arg(&scn).args(["--quiet", "--shard", &format!("{k}/3"), "--out"]).arg(&out),
+        );
+        parts.push(out);
+    }
+    let merged = tmp.path().join("merged.csv");
+    let mut cmd = skypol();
+    cmd.arg("merge");
+    for p in &parts {
+        cmd.arg(p.join("results.csv"));
+    }
+    run_ok(cmd.arg("--out").arg(&merged));
+    assert_eq!(std::fs::read_to_string(&merged).unwrap(), table);
+    let whole_runs = tree(&whole.join("runs"));
+    let mut shard_runs = BTreeMap::new();
+    for p in &parts {
+        shard_runs.extend(tree(&p.join("runs")));
+    }
+    assert_eq!(whole_runs, shard_runs);
+}
+
+/// Too many runs without --yes is refused with the count and the remedy.
+#[test]
+fn oversized_sweep_needs_yes() {
+    let tmp = tempfile::tempdir().unwrap();
+    let text = SWEEP.replace("repeats = 2", "repeats = 2\nmax_runs = 3");
+    let scn = write_scenario(tmp.path(), "big.toml", &text);
+    let o =
+        skypol().arg("run").arg(&scn).arg("--quiet").arg("--out").arg(tmp.path().join("o")).output().unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("4 runs") && err.contains("--yes"), "{err}");
+}
