@@ -1,1 +1,330 @@
-//! Calibration protocols (turntable steps under the LCD source or the sky).
+//! Calibration protocols: the paper's LCD lab source and the turntable procedure.
+//!
+//! ## The LCD source (Xian et al. 2014, sec. 5.1-5.2, Figure 9a)
+//!
+//! A tablet's LCD screen over the sensor: uniform radiance, linearly polarized with degree
+//! `dop` (0.9 in the paper, sec. 5.2) and an e-vector along a *fixed world* direction, so turning
+//! the sensor turns the angle of polarization in the body frame by exactly the turntable angle.
+//! For a view direction `v` inside the screen's cone, the e-vector is the horizontal world axis
+//! `e` (azimuth `aop_azimuth_rad`, from north clockwise) projected onto the plane perpendicular
+//! to `v`; the Stokes vector is `L [1, dop, 0, 0]` in that basis (AoP 0 about it). Outside the
+//! cone (half-angle `half_angle_rad` about the world zenith) there is no light.
+//!
+//! ASSUMED (the paper gives neither): the radiance, `4e-3 W m^-2 sr^-1 nm^-1` flat over
+//! 400-700 nm (a 300-400 cd/m^2 white screen: 400 cd/m^2 / 683 lm/W ~ 0.6 W m^-2 sr^-1 photopic,
+//! about 1.3 W m^-2 sr^-1 over the visible at ~300 lm/W for a white LED backlight), and the cone,
+//! 60 deg (a screen a few cm above the sensor).
+//!
+//! ## The turntable protocol (sec. 5.2)
+//!
+//! `steps` positions `k = 0, 1, ...`, each `step_deg` further (the angle-dividing table turned
+//! by 10 scales of 360/391 deg = 9.2072 deg); the table dwells `dwell_s` at each, sampled at
+//! `sample_rate_hz` (10 s at 100 Hz); `epochs_per_step` epochs of each step are picked at random
+//! (10 in the paper) for the calibration. A table turning the sensor clockwise seen from above
+//! increases the heading, and with it the body-frame angle of a world-fixed e-vector (a level
+//! body axis at angle phi points at azimuth heading - phi, docs/CONVENTIONS.md): `Delta phi_k =
+//! k step`.
+
+use glam::{DQuat, DVec3, DVec4};
+use rand::seq::index::sample as sample_indices;
+use skypol_calib::CalibData;
+use skypol_polar::{LightField, SpectralBands, perpendicular_basis};
+
+use crate::error::InputError;
+use crate::seed::{derive_seed, rng_for};
+
+/// Stream index (under the master seed) of the random epoch selection.
+pub const STREAM_EPOCHS: u64 = 0x4550_4F43_4853; // "EPOCHS"
+
+/// The LCD lab source (module docs).
+#[derive(Clone, Debug, PartialEq)]
+pub struct LcdSource {
+    bands: SpectralBands,
+    /// Radiance per band, W m^-2 sr^-1 nm^-1 (same length as the bands).
+    radiance_w_m2_sr_nm: Vec<f64>,
+    /// Degree of linear polarization in [0, 1].
+    pub dop: f64,
+    /// World azimuth of the e-vector (a horizontal axis), radians from north, clockwise.
+    pub aop_azimuth_rad: f64,
+    /// Half-angle of the screen's cone about the world zenith, radians.
+    pub half_angle_rad: f64,
+    cos_half_angle: f64,
+    e_world: DVec3,
+}
+
+/// Default LCD radiance (ASSUMED, module docs), W m^-2 sr^-1 nm^-1.
+pub const LCD_RADIANCE_W_M2_SR_NM: f64 = 4e-3;
+
+impl LcdSource {
+    /// A source with the given bands and per-band radiance; `dop` in [0, 1], `half_angle_rad`
+    /// in (0, pi/2]. Errors name the offending parameter.
+    pub fn new(
+        bands: SpectralBands,
+        radiance_w_m2_sr_nm: Vec<f64>,
+        dop: f64,
+        aop_azimuth_rad: f64,
+        half_angle_rad: f64,
+    ) -> Result<Self, String> {
+        if radiance_w_m2_sr_nm.len() != bands.len() {
+            return Err(format!(
+                "{} radiance values for {} bands; need one per band",
+                radiance_w_m2_sr_nm.len(),
+                bands.len()
+            ));
+        }
+        if let Some(r) = radiance_w_m2_sr_nm.iter().find(|r| !(r.is_finite() && **r >= 0.0)) {
+            return Err(format!("radiance {r} W m^-2 sr^-1 nm^-1: must be finite and >= 0"));
+        }
+        if !(0.0..=1.0).contains(&dop) {
+            return Err(format!("degree of polarization {dop}: must be in [0, 1]"));
+        }
+        if !aop_azimuth_rad.is_finite() {
+            return Err(format!("AoP azimuth {aop_azimuth_rad}: must be finite"));
+        }
+        if !(half_angle_rad > 0.0 && half_angle_rad <= std::f64::consts::FRAC_PI_2) {
+            return Err(format!("screen half-angle {} deg: must be in (0, 90]", half_angle_rad.to_degrees()));
+        }
+        let (s, c) = aop_azimuth_rad.sin_cos();
+        Ok(Self {
+            bands,
+            radiance_w_m2_sr_nm,
+            dop,
+            aop_azimuth_rad,
+            half_angle_rad,
+            cos_half_angle: half_angle_rad.cos(),
+            e_world: DVec3::new(s, c, 0.0),
+        })
+    }
+
+    /// The paper's source: 6 flat bands over 400-700 nm at [`LCD_RADIANCE_W_M2_SR_NM`], a 60 deg
+    /// cone, with the given degree and e-vector azimuth.
+    pub fn paper(dop: f64, aop_azimuth_rad: f64) -> Result<Self, String> {
+        let bands = SpectralBands::uniform(400.0, 700.0, 6).map_err(|e| e.to_string())?;
+        Self::new(bands, vec![LCD_RADIANCE_W_M2_SR_NM; 6], dop, aop_azimuth_rad, 60f64.to_radians())
+    }
+
+    /// The body-frame angle of polarization a level sensor with heading `heading_rad` sees at
+    /// its zenith, in `[0, pi)`: `heading - aop_azimuth` (docs/CONVENTIONS.md).
+    pub fn body_phi_rad(&self, heading_rad: f64) -> f64 {
+        (heading_rad - self.aop_azimuth_rad).rem_euclid(std::f64::consts::PI)
+    }
+}
+
+impl LightField for LcdSource {
+    fn bands(&self) -> &SpectralBands {
+        &self.bands
+    }
+
+    fn eval(&self, _t_unix_s: f64, view_world: DVec3, s_out: &mut [DVec4]) -> DVec3 {
+        let v = view_world.normalize();
+        let e_perp = self.e_world - v * self.e_world.dot(v);
+        let len = e_perp.length();
+        if v.z < self.cos_half_angle {
+            s_out.iter_mut().for_each(|s| *s = DVec4::ZERO);
+            return perpendicular_basis(v);
+        }
+        // A view along the e-vector itself cannot occur inside a cone of half-angle <= 90 deg
+        // about the zenith (e is horizontal), but guard the projection anyway.
+        let (basis, d) = if len > 1e-12 { (e_perp / len, self.dop) } else { (perpendicular_basis(v), 0.0) };
+        for (s, l) in s_out.iter_mut().zip(&self.radiance_w_m2_sr_nm) {
+            *s = DVec4::new(*l, l * d, 0.0, 0.0);
+        }
+        basis
+    }
+}
+
+/// The turntable calibration procedure (module docs).
+#[derive(Clone, Debug, PartialEq)]
+pub struct TurntableProtocol {
+    /// Number of positions (the reference position is position 0).
+    pub steps: usize,
+    /// Angle between positions, radians.
+    pub step_rad: f64,
+    /// Time at each position, s.
+    pub dwell_s: f64,
+    /// Sampling rate, Hz.
+    pub sample_rate_hz: f64,
+    /// Epochs picked at random from each position for the calibration (`None`: all).
+    pub epochs_per_step: Option<usize>,
+    /// Heading of the sensor at the reference position, radians.
+    pub start_heading_rad: f64,
+}
+
+impl TurntableProtocol {
+    /// The paper's protocol (sec. 5.2): 20 steps of 9.2072 deg, 10 s each at 100 Hz, 10 random
+    /// epochs per step.
+    pub fn paper() -> Self {
+        Self {
+            steps: 20,
+            step_rad: 9.2072f64.to_radians(),
+            dwell_s: 10.0,
+            sample_rate_hz: 100.0,
+            epochs_per_step: Some(10),
+            start_heading_rad: 0.0,
+        }
+    }
+
+    /// Samples recorded at each position: `floor(dwell_s * sample_rate_hz)`.
+    pub fn samples_per_step(&self) -> usize {
+        (self.dwell_s * self.sample_rate_hz + 1e-9).floor() as usize
+    }
+
+    /// `Delta phi` of position `k` (body-frame change of the input angle), radians.
+    pub fn rotation_rad(&self, step: usize) -> f64 {
+        step as f64 * self.step_rad
+    }
+
+    /// Sensor heading at position `k`, radians.
+    pub fn heading_rad(&self, step: usize) -> f64 {
+        self.start_heading_rad + self.rotation_rad(step)
+    }
+
+    /// Level body -> world attitude at position `k`.
+    pub fn attitude(&self, step: usize) -> DQuat {
+        skypol_polar::attitude::from_heading_pitch_roll(self.heading_rad(step), 0.0, 0.0)
+    }
+
+    /// Time of epoch `j` of position `k` from the start, s (positions follow each other without
+    /// gaps; the time to turn the table is not modelled).
+    pub fn t_s(&self, step: usize, epoch: usize) -> f64 {
+        step as f64 * self.dwell_s + epoch as f64 / self.sample_rate_hz
+    }
+
+    /// The epochs of position `k` used for calibration, in increasing order: a random subset of
+    /// `epochs_per_step` of the `n_available` recorded epochs (all when `None` or when fewer are
+    /// available), drawn from `rng_for(derive_seed(seed, STREAM_EPOCHS), k)`.
+    pub fn select_epochs(&self, step: usize, n_available: usize, seed: u64) -> Vec<usize> {
+        match self.epochs_per_step {
+            Some(m) if m < n_available => {
+                let mut rng = rng_for(derive_seed(seed, STREAM_EPOCHS), step as u64);
+                let mut idx = sample_indices(&mut rng, n_available, m).into_vec();
+                idx.sort_unstable();
+                idx
+            }
+            _ => (0..n_available).collect(),
+        }
+    }
+
+    /// Builds the calibration data from the recorded voltages of every position:
+    /// `per_step_voltages_v[k]` holds position `k`'s epochs row-major (`n_units` volts per
+    /// epoch). Picks the epochs with [`TurntableProtocol::select_epochs`] and attaches
+    /// `Delta phi_k`. Errors when the number of positions differs from `steps` or a position's
+    /// voltages are not a whole number of epochs.
+    pub fn calib_data(
+        &self,
+        per_step_voltages_v: &[Vec<f64>],
+        n_units: usize,
+        seed: u64,
+    ) -> Result<CalibData, InputError> {
+        if per_step_voltages_v.len() != self.steps {
+            return Err(InputError::new(
+                "turntable data",
+                "steps",
+                per_step_voltages_v.len(),
+                format!("voltages for each of the protocol's {} positions", self.steps),
+            ));
+        }
+        if n_units < 2 {
+            return Err(InputError::new("turntable data", "n_units", n_units, "at least 2 units"));
+        }
+        let mut data = CalibData { n_units, rotations_rad: Vec::new(), voltages_v: Vec::new() };
+        for (k, v) in per_step_voltages_v.iter().enumerate() {
+            if v.len() % n_units != 0 || v.is_empty() {
+                return Err(InputError::new(
+                    "turntable data",
+                    format!("position {k}"),
+                    format!("{} voltages", v.len()),
+                    format!("a positive multiple of {n_units} (one voltage per unit per epoch)"),
+                ));
+            }
+            for j in self.select_epochs(k, v.len() / n_units, seed) {
+                data.rotations_rad.push(self.rotation_rad(k));
+                data.voltages_v.extend_from_slice(&v[j * n_units..(j + 1) * n_units]);
+            }
+        }
+        Ok(data)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::f64::consts::PI;
+
+    #[test]
+    fn lcd_e_vector_is_world_fixed() {
+        // e-vector along north (azimuth 0); at the zenith the basis is +-north, AoP 0, d = dop.
+        let lcd = LcdSource::paper(0.9, 0.0).unwrap();
+        let mut s = [DVec4::ZERO; 6];
+        let b = lcd.eval(0.0, DVec3::Z, &mut s);
+        assert!((b.dot(DVec3::Y).abs() - 1.0).abs() < 1e-12);
+        assert!((s[0].y / s[0].x - 0.9).abs() < 1e-12 && s[0].z == 0.0);
+        assert_eq!(s[0].x, LCD_RADIANCE_W_M2_SR_NM);
+        // off-zenith: basis perpendicular to the view and in the plane of the view and north
+        let v = DVec3::new(0.3, 0.2, 0.9).normalize();
+        let b = lcd.eval(0.0, v, &mut s);
+        assert!(b.dot(v).abs() < 1e-12 && (b.length() - 1.0).abs() < 1e-12);
+        assert!(b.dot(DVec3::Y) > 0.9 && b.dot(v.cross(DVec3::Y)).abs() < 1e-12);
+        // outside the screen: no light
+        let lcd2 = LcdSource::paper(0.9, 0.3).unwrap();
+        lcd2.eval(0.0, DVec3::new(1.0, 0.0, 0.2).normalize(), &mut s);
+        assert!(s.iter().all(|x| *x == DVec4::ZERO));
+        assert!(LcdSource::paper(1.2, 0.0).is_err());
+    }
+
+    #[test]
+    fn body_angle_follows_the_turntable() {
+        // A level sensor with heading psi sees a north-south e-vector (azimuth 0) at body angle
+        // psi (mod 180): body axis at angle phi points at azimuth psi - phi. Check with vectors.
+        let lcd = LcdSource::paper(0.9, 20f64.to_radians()).unwrap();
+        let p = TurntableProtocol { start_heading_rad: 0.5, ..TurntableProtocol::paper() };
+        for k in 0..p.steps {
+            let q = p.attitude(k);
+            let mut s = [DVec4::ZERO; 6];
+            let basis = lcd.eval(0.0, q * DVec3::Z, &mut s);
+            let b = q.inverse() * basis;
+            let phi = b.y.atan2(b.x).rem_euclid(PI);
+            let want = lcd.body_phi_rad(p.heading_rad(k));
+            let diff = (phi - want).rem_euclid(PI);
+            assert!(diff.min(PI - diff) < 1e-12, "step {k}: {phi} vs {want}");
+        }
+    }
+
+    #[test]
+    fn epochs_are_a_reproducible_random_subset() {
+        let p = TurntableProtocol::paper();
+        assert_eq!(p.samples_per_step(), 1000);
+        let a = p.select_epochs(3, 1000, 7);
+        assert_eq!(a, p.select_epochs(3, 1000, 7));
+        assert_ne!(a, p.select_epochs(4, 1000, 7));
+        assert_eq!(a.len(), 10);
+        assert!(a.windows(2).all(|w| w[0] < w[1]) && a[9] < 1000);
+        assert_eq!(p.select_epochs(0, 5, 7), vec![0, 1, 2, 3, 4]);
+    }
+
+    #[test]
+    fn calib_data_from_steps() {
+        let p = TurntableProtocol { steps: 3, epochs_per_step: Some(2), ..TurntableProtocol::paper() };
+        // voltages encode (step, epoch, unit)
+        let per_step: Vec<Vec<f64>> = (0..3)
+            .map(|k| (0..5).flat_map(|j| (0..3).map(move |i| (100 * k + 10 * j + i) as f64)).collect())
+            .collect();
+        let d = p.calib_data(&per_step, 3, 1).unwrap();
+        assert_eq!(d.len(), 6);
+        for m in 0..6 {
+            let k = m / 2;
+            assert_eq!(d.rotations_rad[m], k as f64 * p.step_rad);
+            let row = d.row(m);
+            let j = ((row[0] as usize) % 100) / 10;
+            assert!(p.select_epochs(k, 5, 1).contains(&j));
+            assert_eq!(
+                row,
+                [(100 * k + 10 * j) as f64, (100 * k + 10 * j + 1) as f64, (100 * k + 10 * j + 2) as f64]
+            );
+        }
+        assert_eq!(p.calib_data(&per_step[..2], 3, 1).unwrap_err().key, "steps");
+        let mut bad = per_step.clone();
+        bad[1].pop();
+        assert_eq!(p.calib_data(&bad, 3, 1).unwrap_err().key, "position 1");
+    }
+}

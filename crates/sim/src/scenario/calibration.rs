@@ -1,8 +1,299 @@
-//! `[calibration]` section of a scenario file. Calibration phase: turntable protocol, light source, method.
+//! `[calibration]` section of a scenario file: the calibration phase (turntable protocol, light
+//! source, method), validated into a [`crate::protocol::TurntableProtocol`], a light source and a
+//! [`skypol_calib::CalibConfig`].
+//!
+//! Degrees and datasheet units at this boundary. Defaults: the paper's procedure (Xian et al.
+//! 2014, sec. 5.2): LCD source at d = 0.9, 20 steps of 9.2072 deg, 10 s at 100 Hz, 10 random
+//! epochs per step, the iterative least squares (Gauss-Newton).
+//!
+//! ```toml
+//! [calibration]
+//! source = "lcd"          # "lcd" (the paper's lab source) or "sky" (the scenario's sky)
+//! method = "gn"           # "gn", "lm" or "lssvm"
+//! steps = 20
+//! step_deg = 9.2072
+//! dwell_s = 10.0
+//! sample_rate_hz = 100.0
+//! epochs_per_step = 10    # 0 = every epoch
+//! lcd_dop = 0.9
+//! ```
 
 use serde::{Deserialize, Serialize};
+use skypol_calib::{CalibConfig, Method};
 
-/// The `[calibration]` section (to be filled in by its issue).
-#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct CalibrationConfig {}
+use crate::error::InputError;
+use crate::protocol::{LCD_RADIANCE_W_M2_SR_NM, LcdSource, TurntableProtocol};
+use crate::scenario::site::check_range;
+
+/// The `[calibration]` section.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct CalibrationConfig {
+    /// Light source: `lcd` (the paper's LCD screen) or `sky` (the scenario's sky model).
+    pub source: String,
+    /// Calibration method: `gn` (paper, Gauss-Newton), `lm` (Levenberg-Marquardt), `lssvm`
+    /// (Zhao's error curve, baseline).
+    pub method: String,
+    /// Turntable positions, in [2, 10000] (at least 9 distinct angles are needed for 3 units).
+    pub steps: usize,
+    /// Angle between positions, degrees, in (0, 180).
+    pub step_deg: f64,
+    /// Time at each position, s, in (0, 3600].
+    pub dwell_s: f64,
+    /// Sampling rate, Hz, in (0, 5000].
+    pub sample_rate_hz: f64,
+    /// Random epochs per position used for calibration; 0 = all.
+    pub epochs_per_step: usize,
+    /// Heading of the sensor at the reference position, degrees, in [-360, 360].
+    pub start_heading_deg: f64,
+    /// Degree of polarization of the LCD source, in [0, 1].
+    pub lcd_dop: f64,
+    /// World azimuth of the LCD's e-vector, degrees from north clockwise, in [-360, 360].
+    pub lcd_aop_azimuth_deg: f64,
+    /// LCD radiance, W m^-2 sr^-1 nm^-1 (flat over 400-700 nm), in (0, 10].
+    pub lcd_radiance_w_m2_sr_nm: f64,
+    /// Half-angle of the screen's cone about the zenith, degrees, in (0, 90].
+    pub lcd_half_angle_deg: f64,
+    /// Iteration limit (gn, lm), in [1, 10000].
+    pub max_iterations: usize,
+    /// Indicator threshold (paper eq. 33), in [0, 1].
+    pub threshold: f64,
+}
+
+impl Default for CalibrationConfig {
+    fn default() -> Self {
+        Self {
+            source: "lcd".to_string(),
+            method: "gn".to_string(),
+            steps: 20,
+            step_deg: 9.2072,
+            dwell_s: 10.0,
+            sample_rate_hz: 100.0,
+            epochs_per_step: 10,
+            start_heading_deg: 0.0,
+            lcd_dop: 0.9,
+            lcd_aop_azimuth_deg: 0.0,
+            lcd_radiance_w_m2_sr_nm: LCD_RADIANCE_W_M2_SR_NM,
+            lcd_half_angle_deg: 60.0,
+            max_iterations: 50,
+            threshold: 1e-12,
+        }
+    }
+}
+
+/// Light source of the calibration phase.
+#[derive(Clone, Debug, PartialEq)]
+pub enum CalibrationSource {
+    /// The LCD lab source.
+    Lcd(LcdSource),
+    /// The scenario's sky (built from the `[sky]` section by the caller).
+    Sky,
+}
+
+/// Calibration method, validated.
+#[derive(Clone, Debug, PartialEq)]
+pub enum CalibrationMethod {
+    /// Iterative least squares (Gauss-Newton or Levenberg-Marquardt) with these settings.
+    Iterative(CalibConfig),
+    /// Zhao's LS-SVM error curve.
+    LsSvm,
+}
+
+impl CalibrationMethod {
+    /// The name used in files (`gn`, `lm`, `lssvm`).
+    pub fn name(&self) -> &'static str {
+        match self {
+            Self::Iterative(c) if c.method == Method::LevenbergMarquardt => "lm",
+            Self::Iterative(_) => "gn",
+            Self::LsSvm => "lssvm",
+        }
+    }
+}
+
+/// The validated calibration phase.
+#[derive(Clone, Debug, PartialEq)]
+pub struct CalibrationPlan {
+    /// Light source.
+    pub source: CalibrationSource,
+    /// Turntable procedure.
+    pub protocol: TurntableProtocol,
+    /// Method and its settings.
+    pub method: CalibrationMethod,
+}
+
+impl CalibrationConfig {
+    /// Validates the section; errors name the key as `calibration.<key>`.
+    pub fn validate(&self, source: &str) -> Result<CalibrationPlan, InputError> {
+        let key = |k: &str| format!("calibration.{k}");
+        let method = match self.method.as_str() {
+            "gn" | "lm" => {
+                if !(1..=10_000).contains(&self.max_iterations) {
+                    return Err(InputError::new(
+                        source,
+                        key("max_iterations"),
+                        self.max_iterations,
+                        "must be in [1, 10000]",
+                    ));
+                }
+                check_range(source, &key("threshold"), self.threshold, 0.0, 1.0, "")?;
+                CalibrationMethod::Iterative(CalibConfig {
+                    method: if self.method == "lm" {
+                        Method::LevenbergMarquardt
+                    } else {
+                        Method::GaussNewton
+                    },
+                    max_iterations: self.max_iterations,
+                    threshold: self.threshold,
+                    ..CalibConfig::default()
+                })
+            }
+            "lssvm" => CalibrationMethod::LsSvm,
+            other => {
+                return Err(InputError::new(
+                    source,
+                    key("method"),
+                    format!("{other:?}"),
+                    "one of \"gn\", \"lm\", \"lssvm\"",
+                ));
+            }
+        };
+        if !(2..=10_000).contains(&self.steps) {
+            return Err(InputError::new(source, key("steps"), self.steps, "must be in [2, 10000]"));
+        }
+        let step = self.step_deg;
+        if !(step.is_finite() && step > 0.0 && step < 180.0) {
+            return Err(InputError::new(source, key("step_deg"), step, "must be in (0, 180) degrees"));
+        }
+        let dwell = self.dwell_s;
+        if !(dwell.is_finite() && dwell > 0.0 && dwell <= 3600.0) {
+            return Err(InputError::new(source, key("dwell_s"), dwell, "must be in (0, 3600] s"));
+        }
+        let rate = self.sample_rate_hz;
+        if !(rate.is_finite() && rate > 0.0 && rate <= 5000.0) {
+            return Err(InputError::new(source, key("sample_rate_hz"), rate, "must be in (0, 5000] Hz"));
+        }
+        if dwell * rate < 1.0 {
+            return Err(InputError::new(
+                source,
+                key("dwell_s"),
+                dwell,
+                format!("must give at least one sample per position at {rate} Hz"),
+            ));
+        }
+        let heading =
+            check_range(source, &key("start_heading_deg"), self.start_heading_deg, -360.0, 360.0, "deg")?;
+        let protocol = TurntableProtocol {
+            steps: self.steps,
+            step_rad: step.to_radians(),
+            dwell_s: dwell,
+            sample_rate_hz: rate,
+            epochs_per_step: if self.epochs_per_step == 0 { None } else { Some(self.epochs_per_step) },
+            start_heading_rad: heading.to_radians(),
+        };
+        let light = match self.source.as_str() {
+            "lcd" => {
+                let dop = check_range(source, &key("lcd_dop"), self.lcd_dop, 0.0, 1.0, "")?;
+                let az = check_range(
+                    source,
+                    &key("lcd_aop_azimuth_deg"),
+                    self.lcd_aop_azimuth_deg,
+                    -360.0,
+                    360.0,
+                    "deg",
+                )?;
+                let l = self.lcd_radiance_w_m2_sr_nm;
+                if !(l.is_finite() && l > 0.0 && l <= 10.0) {
+                    return Err(InputError::new(
+                        source,
+                        key("lcd_radiance_w_m2_sr_nm"),
+                        l,
+                        "must be in (0, 10] W m^-2 sr^-1 nm^-1",
+                    ));
+                }
+                let h = self.lcd_half_angle_deg;
+                if !(h.is_finite() && h > 0.0 && h <= 90.0) {
+                    return Err(InputError::new(
+                        source,
+                        key("lcd_half_angle_deg"),
+                        h,
+                        "must be in (0, 90] degrees",
+                    ));
+                }
+                let bands = skypol_polar::SpectralBands::uniform(400.0, 700.0, 6)
+                    .map_err(|e| InputError::new(source, key("source"), "lcd", e.to_string()))?;
+                let lcd = LcdSource::new(bands, vec![l; 6], dop, az.to_radians(), h.to_radians())
+                    .map_err(|e| InputError::new(source, key("source"), "lcd", e))?;
+                CalibrationSource::Lcd(lcd)
+            }
+            "sky" => CalibrationSource::Sky,
+            other => {
+                return Err(InputError::new(
+                    source,
+                    key("source"),
+                    format!("{other:?}"),
+                    "one of \"lcd\", \"sky\"",
+                ));
+            }
+        };
+        Ok(CalibrationPlan { source: light, protocol, method })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn defaults_are_the_papers_procedure() {
+        let plan = CalibrationConfig::default().validate("x.toml").unwrap();
+        assert_eq!(plan.protocol, TurntableProtocol::paper());
+        assert_eq!(plan.method.name(), "gn");
+        match plan.source {
+            CalibrationSource::Lcd(l) => assert_eq!(l.dop, 0.9),
+            CalibrationSource::Sky => panic!("default source is the LCD"),
+        }
+    }
+
+    #[test]
+    fn parses_from_toml_and_rejects_unknown_keys() {
+        let c: CalibrationConfig = toml::from_str("source = \"sky\"\nmethod = \"lm\"\nsteps = 30\n").unwrap();
+        let plan = c.validate("x.toml").unwrap();
+        assert_eq!(plan.source, CalibrationSource::Sky);
+        assert_eq!(plan.method.name(), "lm");
+        assert_eq!(plan.protocol.steps, 30);
+        assert!(toml::from_str::<CalibrationConfig>("step = 3\n").is_err());
+    }
+
+    #[test]
+    fn bad_values_name_the_key() {
+        let cases: Vec<(CalibrationConfig, &str)> = vec![
+            (CalibrationConfig { source: "led".into(), ..Default::default() }, "calibration.source"),
+            (CalibrationConfig { method: "svm".into(), ..Default::default() }, "calibration.method"),
+            (CalibrationConfig { steps: 1, ..Default::default() }, "calibration.steps"),
+            (CalibrationConfig { step_deg: 0.0, ..Default::default() }, "calibration.step_deg"),
+            (CalibrationConfig { step_deg: f64::NAN, ..Default::default() }, "calibration.step_deg"),
+            (CalibrationConfig { dwell_s: -1.0, ..Default::default() }, "calibration.dwell_s"),
+            (CalibrationConfig { dwell_s: 0.001, ..Default::default() }, "calibration.dwell_s"),
+            (CalibrationConfig { sample_rate_hz: 0.0, ..Default::default() }, "calibration.sample_rate_hz"),
+            (CalibrationConfig { lcd_dop: 1.5, ..Default::default() }, "calibration.lcd_dop"),
+            (
+                CalibrationConfig { lcd_radiance_w_m2_sr_nm: 0.0, ..Default::default() },
+                "calibration.lcd_radiance_w_m2_sr_nm",
+            ),
+            (
+                CalibrationConfig { lcd_half_angle_deg: 95.0, ..Default::default() },
+                "calibration.lcd_half_angle_deg",
+            ),
+            (CalibrationConfig { max_iterations: 0, ..Default::default() }, "calibration.max_iterations"),
+            (CalibrationConfig { threshold: -1.0, ..Default::default() }, "calibration.threshold"),
+        ];
+        for (c, key) in cases {
+            let e = c.validate("x.toml").unwrap_err();
+            assert_eq!(e.key, key, "{e}");
+            assert_eq!(e.source, "x.toml");
+        }
+        // LCD keys are not checked when the source is the sky
+        let c = CalibrationConfig { source: "sky".into(), lcd_dop: 7.0, ..Default::default() };
+        assert!(c.validate("x.toml").is_ok());
+    }
+}
