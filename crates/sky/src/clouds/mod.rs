@@ -59,9 +59,14 @@
 //! exactly. **Limits:** single layer, no cloud shadows on other clouds, no multiple scattering
 //! between cloud and air, no cloud-top reflection of skylight, no 3-D cloud sides (clouds near
 //! the horizon are as flat as overhead), isotropic cloud radiance (no forward-scattering
-//! aureole), the sunlit/shaded split above; the polarization a shaded air column acquires from
-//! the diffuse cloud light (which breaks the clear-sky pattern in real skies) is not modelled:
-//! here shading only weakens the clear-sky pattern.
+//! aureole), the sunlit/shaded split above. Light from the cloud ceiling scattered by the air
+//! below it is left out: for a uniform ceiling it is unpolarized in single Rayleigh scattering
+//! (the phase matrix is quadratic in the incoming direction u, and every quadratic form of u has
+//! half its full-sphere integral over a hemisphere, so the hemisphere acts as an isotropic
+//! source), and it is ~tau_below / 2 ~ 1-2 % of the cloud radiance. So here a cloud on the sun
+//! weakens the clear-sky pattern (its remaining polarized light keeps the clear-sky AoP) rather
+//! than replacing it; the partly broken patterns measured under shaded clouds come from
+//! non-uniform cloud illumination, which a single gray layer does not resolve.
 //!
 //! Night (sun below the horizon): the inner field gives no light, L_cloud = 0: zeros, never NaN.
 
