@@ -33,5 +33,5 @@ pub use error::RenderError;
 pub use exr_io::{CHANNEL_NAMES, decode_exr, encode_exr};
 pub use fisheye::Fisheye;
 pub use header::MapHeader;
-pub use map::{SkyMap, render_sky_map};
+pub use map::{SkyMap, render_sky_map, render_sky_map_with_progress};
 pub use preview::{Preview, encode_png, preview_attributes};

@@ -86,6 +86,17 @@ pub fn dop_aop(s: DVec4) -> (f64, f64) {
 /// Renders `field` at `t_unix_s` onto a `size_px` x `size_px` equidistant fisheye (rows in parallel,
 /// one [`LightField::eval_batch`] per row).
 pub fn render_sky_map(field: &dyn LightField, t_unix_s: f64, size_px: usize) -> SkyMap {
+    render_sky_map_with_progress(field, t_unix_s, size_px, &|_| {})
+}
+
+/// As [`render_sky_map`], calling `rows_done(1)` after each image row (from the worker threads, in
+/// any order), e.g. to advance a progress bar by rows.
+pub fn render_sky_map_with_progress(
+    field: &dyn LightField,
+    t_unix_s: f64,
+    size_px: usize,
+    rows_done: &(dyn Fn(u64) + Sync),
+) -> SkyMap {
     let fisheye = Fisheye::new(size_px);
     let n = fisheye.size_px();
     let weights = field.bands().weights_nm().to_vec();
@@ -101,15 +112,15 @@ pub fn render_sky_map(field: &dyn LightField, t_unix_s: f64, size_px: usize) -> 
                     cols.push(col);
                 }
             }
-            if views.is_empty() {
-                return;
+            if !views.is_empty() {
+                field.eval_batch(t_unix_s, views, batch);
+                for (i, (&col, &v)) in cols.iter().zip(views.iter()).enumerate() {
+                    let s = meridian_stokes(v, batch.basis_x[i], batch.bands_of(i), &weights);
+                    let (dop, aop) = dop_aop(s);
+                    out[col] = [s.x as f32, s.y as f32, s.z as f32, dop as f32, aop as f32];
+                }
             }
-            field.eval_batch(t_unix_s, views, batch);
-            for (i, (&col, &v)) in cols.iter().zip(views.iter()).enumerate() {
-                let s = meridian_stokes(v, batch.basis_x[i], batch.bands_of(i), &weights);
-                let (dop, aop) = dop_aop(s);
-                out[col] = [s.x as f32, s.y as f32, s.z as f32, dop as f32, aop as f32];
-            }
+            rows_done(1);
         },
     );
     let channel = |c: usize| px.par_iter().map(|p| p[c]).collect::<Vec<f32>>();
@@ -174,6 +185,21 @@ mod tests {
             let y = (-v).cross(m);
             let want = wrap_signed_quarter_turn_rad(field.e.dot(y).atan2(field.e.dot(m)));
             assert_abs_diff_eq!(map.aop[i] as f64, want, epsilon = 1e-6);
+        }
+    }
+
+    #[test]
+    fn progress_counts_every_row_and_does_not_change_the_map() {
+        use std::sync::atomic::{AtomicU64, Ordering};
+        let field = FixedEVector { bands: SpectralBands::single(500.0).unwrap(), e: DVec3::X };
+        let rows = AtomicU64::new(0);
+        let map = render_sky_map_with_progress(&field, 0.0, 37, &|k| {
+            rows.fetch_add(k, Ordering::Relaxed);
+        });
+        assert_eq!(rows.load(Ordering::Relaxed), 37);
+        let plain = render_sky_map(&field, 0.0, 37);
+        for (a, b) in map.s0.iter().zip(&plain.s0) {
+            assert_eq!(a.to_bits(), b.to_bits());
         }
     }
 
