@@ -34,11 +34,20 @@ fn mix64(mut z: u64) -> u64 {
     z ^ (z >> 31)
 }
 
-/// Uniform value in [0, 1) at a lattice point.
+/// Uniform value in [0, 1) at a lattice point: one SplitMix64 finalisation of the octave key
+/// combined with the two coordinates times distinct odd 64-bit constants.
 #[inline(always)]
 fn lattice(key: u64, ix: i64, iy: i64) -> f64 {
-    let h = mix64(mix64(key ^ (ix as u64)) ^ (iy as u64).wrapping_mul(0x9e37_79b9_7f4a_7c15));
+    let h = mix64(
+        key ^ (ix as u64).wrapping_mul(0x9e37_79b9_7f4a_7c15)
+            ^ (iy as u64).wrapping_mul(0xc2b2_ae3d_27d4_eb4f),
+    );
     (h >> 11) as f64 * (1.0 / (1u64 << 53) as f64)
+}
+
+/// The per-octave keys of `seed`.
+pub(crate) fn octave_keys(seed: u64) -> [u64; OCTAVES as usize] {
+    std::array::from_fn(|k| mix64(seed ^ mix64(k as u64 + 1)))
 }
 
 /// Quintic fade.
@@ -62,17 +71,17 @@ fn value_noise(key: u64, x: f64, y: f64) -> f64 {
     ab + (cd - ab) * v
 }
 
-/// Fractal value noise in [0, 1] at (x, y) in units of the base lattice cell.
+/// Fractal value noise in [0, 1] at (x, y) in units of the base lattice cell, for the octave
+/// keys of a seed ([`octave_keys`]).
 #[inline]
-pub(crate) fn fbm(seed: u64, x: f64, y: f64) -> f64 {
+pub(crate) fn fbm(keys: &[u64; OCTAVES as usize], x: f64, y: f64) -> f64 {
     let mut sum = 0.0;
     let mut amp = 1.0;
     let mut freq = 1.0;
     let mut norm = 0.0;
-    for k in 0..OCTAVES {
-        let key = mix64(seed ^ mix64(u64::from(k) + 1));
+    for (k, &key) in keys.iter().enumerate() {
         // A per-octave offset keeps the lattices of the octaves from lining up at the origin.
-        let off = 0.2977 * f64::from(k) + 0.1234;
+        let off = 0.2977 * k as f64 + 0.1234;
         sum += amp * value_noise(key, x * freq + off, y * freq + off);
         norm += amp;
         amp *= 0.5;
@@ -84,7 +93,7 @@ pub(crate) fn fbm(seed: u64, x: f64, y: f64) -> f64 {
 /// The noise field of one seed with its empirical quantiles.
 #[derive(Clone, Debug, PartialEq)]
 pub(crate) struct NoiseField {
-    seed: u64,
+    keys: [u64; OCTAVES as usize],
     /// Ascending quantiles q_k = F^{-1}(k / N_QUANTILES), k = 0..=N_QUANTILES.
     quantiles: Vec<f64>,
 }
@@ -92,11 +101,12 @@ pub(crate) struct NoiseField {
 impl NoiseField {
     /// The field of `seed` and its distribution (65 536 samples; a few ms).
     pub(crate) fn new(seed: u64) -> Self {
+        let keys = octave_keys(seed);
         let n = 256;
         let mut samples = Vec::with_capacity(n * n);
         for i in 0..n {
             for j in 0..n {
-                samples.push(fbm(seed, i as f64 * SAMPLE_STEP + 0.05, j as f64 * SAMPLE_STEP + 0.05));
+                samples.push(fbm(&keys, i as f64 * SAMPLE_STEP + 0.05, j as f64 * SAMPLE_STEP + 0.05));
             }
         }
         samples.sort_by(f64::total_cmp);
@@ -104,13 +114,13 @@ impl NoiseField {
         let quantiles = (0..=N_QUANTILES)
             .map(|k| samples[(k as f64 / N_QUANTILES as f64 * last as f64).round() as usize])
             .collect();
-        Self { seed, quantiles }
+        Self { keys, quantiles }
     }
 
     /// The field at (x, y), lattice units, in [0, 1].
     #[inline]
     pub(crate) fn value(&self, x: f64, y: f64) -> f64 {
-        fbm(self.seed, x, y)
+        fbm(&self.keys, x, y)
     }
 
     /// Empirical CDF F(value) in [0, 1] (linear between quantiles, 0 / 1 outside the sample).
@@ -203,18 +213,19 @@ mod tests {
 
     #[test]
     fn noise_is_in_range_continuous_and_seed_dependent() {
+        let (k7, k8) = (octave_keys(7), octave_keys(8));
         let mut max_jump: f64 = 0.0;
         for i in 0..2000 {
             let x = -500.3 + i as f64 * 0.5123;
             let y = 77.7 - i as f64 * 0.2;
-            let v = fbm(7, x, y);
+            let v = fbm(&k7, x, y);
             assert!((0.0..=1.0).contains(&v));
-            max_jump = max_jump.max((fbm(7, x + 1e-7, y) - v).abs());
+            max_jump = max_jump.max((fbm(&k7, x + 1e-7, y) - v).abs());
         }
         // The highest octave has frequency 16 per cell: slope < ~16 * 1.9 per cell.
         assert!(max_jump < 1e-7 * 40.0, "{max_jump}");
-        assert_ne!(fbm(7, 0.3, 0.4), fbm(8, 0.3, 0.4));
-        assert_eq!(fbm(7, 0.3, 0.4), fbm(7, 0.3, 0.4));
+        assert_ne!(fbm(&k7, 0.3, 0.4), fbm(&k8, 0.3, 0.4));
+        assert_eq!(fbm(&k7, 0.3, 0.4), fbm(&k7, 0.3, 0.4));
     }
 
     #[test]

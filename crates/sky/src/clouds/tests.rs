@@ -108,7 +108,9 @@ fn thick_sunlit_cloud_lowers_dop_and_keeps_aop() {
     let c = clear();
     let t = time_with_sun(&l, false);
     let mut n = 0;
-    for v in views(600, 75.0) {
+    // Within 60 deg of the zenith: toward the horizon the below-base air path grows as 1/mu
+    // and its share of the light with it (DoP ratio ~0.27 at the horizon for tau ~ 80).
+    for v in views(600, 60.0) {
         let tau = l.optical_thickness_along(t, v);
         if tau < 10.0 {
             continue;
