@@ -1,1 +1,316 @@
-//! Dataset writer: `samples.csv` (one row per sample) and `manifest.json`.
+//! Dataset writer: `samples.csv` (one row per sample) and `manifest.json`, both written
+//! atomically (temporary name, renamed when complete: a failed or interrupted run leaves no file
+//! that looks complete).
+//!
+//! ## `samples.csv` columns (units in the names; degrees at this boundary)
+//!
+//! `t_s, utc, v1_v..vN_v, code1..codeN, i11_a, i12_a, .., iN2_a, phi_true_deg, d_true,
+//! heading_true_deg, pitch_deg, roll_deg, imu_pitch_deg, imu_roll_deg, sun_azimuth_deg,
+//! sun_elevation_deg, sun_zenith_deg, rotation_deg, flags`
+//!
+//! * `v{i}_v`: the measured voltage of unit i (decoded ADC code, or the analog value with
+//!   quantization off); `code{i}`: the 24-bit code; `i{i}{j}_a`: photodiode currents.
+//! * `phi_true_deg`: angle of polarization along the body-z boresight at the scan start, in the
+//!   body frame (from body x toward body y, `[0, 180)`), the solver's target; `d_true` its degree.
+//! * `heading_true_deg` (`[0, 360)`, azimuth of body x), `pitch_deg`, `roll_deg`: the true
+//!   attitude at the scan start; `imu_*`: what the IMU reports.
+//! * `sun_*`: the sun at the scan start (empty for lab sources).
+//! * `rotation_deg`: the nominal heading change since the start (the turntable angle; clockwise
+//!   seen from above, so for a level sensor phi grows by the same amount, docs/CONVENTIONS.md).
+//! * `flags`: bit set, names in the manifest (`skypol_sensor::Flags` and the simulator's).
+//!
+//! Floats are written in Rust's shortest round-trip form, so the file is exact and its bytes
+//! depend only on the scenario and the seed.
+
+use chrono::{DateTime, SecondsFormat, TimeDelta, Utc};
+use serde_json::{Value, json};
+use skypol_sensor::{Flags, Sensor, SensorParams};
+use std::fmt::Write as _;
+use std::io::Write as _;
+use std::path::{Path, PathBuf};
+
+use crate::io::{AtomicFile, write_atomic};
+use crate::simulate::{SIM_FLAG_NAMES, SampleRow, SimInput, for_each_block};
+
+/// Format identifier written into the manifest.
+pub const FORMAT: &str = "skypol-samples/1";
+
+/// Why a dataset could not be written.
+#[derive(Debug, thiserror::Error)]
+pub enum DatasetError {
+    /// A file could not be created, written or renamed.
+    #[error("cannot write {path}: {source}")]
+    Io {
+        /// The file.
+        path: PathBuf,
+        /// The cause.
+        source: std::io::Error,
+    },
+}
+
+/// What was written.
+#[derive(Clone, Debug, PartialEq)]
+pub struct DatasetSummary {
+    /// The samples file.
+    pub samples_csv: PathBuf,
+    /// The manifest.
+    pub manifest_json: PathBuf,
+    /// Number of rows.
+    pub n_samples: u64,
+    /// Rows with any flag set.
+    pub n_flagged: u64,
+    /// Count of rows with each flag bit, by name.
+    pub flag_counts: Vec<(String, u64)>,
+}
+
+/// All flag bits with their names: the sensor's then the simulator's.
+pub fn flag_names() -> Vec<(u32, &'static str)> {
+    Flags::NAMES.iter().map(|(f, n)| (f.0, *n)).chain(SIM_FLAG_NAMES).collect()
+}
+
+/// Column names and units of a dataset for `n_units` units (the CSV header, in order).
+pub fn columns(n_units: usize) -> Vec<(String, &'static str)> {
+    let mut c: Vec<(String, &'static str)> =
+        vec![("t_s".into(), "s from the start"), ("utc".into(), "RFC 3339")];
+    c.extend((1..=n_units).map(|i| (format!("v{i}_v"), "V")));
+    c.extend((1..=n_units).map(|i| (format!("code{i}"), "24-bit ADC code")));
+    for i in 1..=n_units {
+        c.push((format!("i{i}1_a"), "A"));
+        c.push((format!("i{i}2_a"), "A"));
+    }
+    for (n, u) in [
+        ("phi_true_deg", "deg, body frame, [0, 180)"),
+        ("d_true", "1"),
+        ("heading_true_deg", "deg, azimuth of body x, [0, 360)"),
+        ("pitch_deg", "deg"),
+        ("roll_deg", "deg"),
+        ("imu_pitch_deg", "deg"),
+        ("imu_roll_deg", "deg"),
+        ("sun_azimuth_deg", "deg from north, clockwise"),
+        ("sun_elevation_deg", "deg"),
+        ("sun_zenith_deg", "deg"),
+        ("rotation_deg", "deg, nominal heading change since the start"),
+        ("flags", "bit set (manifest.flags)"),
+    ] {
+        c.push((n.into(), u));
+    }
+    c
+}
+
+/// The CSV header line (with its newline).
+pub fn header_line(n_units: usize) -> String {
+    let names: Vec<String> = columns(n_units).into_iter().map(|(n, _)| n).collect();
+    format!("{}\n", names.join(","))
+}
+
+/// Formats one row (with its newline) into `out`. `t0` is the run's start.
+pub fn format_row(row: &SampleRow, t0: DateTime<Utc>, out: &mut String) {
+    let s = &row.sample;
+    let utc = t0 + TimeDelta::nanoseconds((row.t_s * 1e9).round() as i64);
+    // Writing to a String cannot fail.
+    let _ = write!(out, "{},{}", row.t_s, utc.to_rfc3339_opts(SecondsFormat::Micros, true));
+    for v in &s.volts_v {
+        let _ = write!(out, ",{v}");
+    }
+    for c in &s.codes {
+        let _ = write!(out, ",{c}");
+    }
+    for [a, b] in &s.currents_a {
+        let _ = write!(out, ",{a},{b}");
+    }
+    let [h, p, r] = row.hpr_rad;
+    let (ip, ir) = row.imu_pitch_roll_rad;
+    let _ = write!(
+        out,
+        ",{},{},{},{},{},{},{}",
+        s.phi_true_rad.to_degrees(),
+        s.d_true,
+        h.to_degrees(),
+        p.to_degrees(),
+        r.to_degrees(),
+        ip.to_degrees(),
+        ir.to_degrees()
+    );
+    match row.sun {
+        Some(sun) => {
+            let _ = write!(
+                out,
+                ",{},{},{}",
+                sun.azimuth_rad.to_degrees(),
+                sun.elevation_rad().to_degrees(),
+                sun.zenith_rad.to_degrees()
+            );
+        }
+        None => out.push_str(",,,"),
+    }
+    let _ = writeln!(out, ",{},{}", row.rotation_rad.to_degrees(), row.flags);
+}
+
+/// The sensor's parameters as JSON, with every true error value (SI units and radians, as in
+/// `skypol_sensor`; degrees added where the scenario uses them).
+pub fn sensor_params_json(p: &SensorParams) -> Value {
+    let units: Vec<Value> = p
+        .units
+        .iter()
+        .map(|u| {
+            json!({
+                "alpha_nominal_deg": [u.alpha_nominal_rad[0].to_degrees(), u.alpha_nominal_rad[1].to_degrees()],
+                "alpha_error_deg": [u.alpha_error_rad[0].to_degrees(), u.alpha_error_rad[1].to_degrees()],
+                "alpha_true_deg": [u.alpha_true_rad(0).to_degrees(), u.alpha_true_rad(1).to_degrees()],
+                "boresight_body": [u.boresight_body.x, u.boresight_body.y, u.boresight_body.z],
+                "gain": u.gain,
+                "log104": {
+                    "scale_error": u.log104.scale_error,
+                    "offset_v": u.log104.offset_v,
+                    "bias_current_a": u.log104.bias_current_a,
+                    "log_conformity": u.log104.log_conformity,
+                    "output_noise_v": u.log104.output_noise_v,
+                },
+            })
+        })
+        .collect();
+    let pd = &p.photodiode;
+    let a = &p.adc;
+    json!({
+        "units": units,
+        "fov_half_angle_deg": p.fov_half_angle_rad.to_degrees(),
+        "aperture": p.aperture.name(),
+        "quadrature_rays": p.quadrature_rays,
+        "polarizer": {
+            "t_max_knots_nm": p.polarizer.t_max.knots,
+            "extinction_ratio_knots_nm": p.polarizer.extinction_ratio.knots.iter()
+                .map(|(l, e)| json!([l, if e.is_finite() { json!(e) } else { json!("inf") }]))
+                .collect::<Vec<_>>(),
+        },
+        "photodiode": {
+            "responsivity_a_per_w_knots_nm": pd.responsivity_a_per_w.knots,
+            "area_m2": pd.area_m2,
+            "dark_current_a": pd.dark_current_a,
+            "shunt_resistance_ohm": pd.shunt_resistance_ohm,
+            "temperature_k": pd.temperature_k,
+            "noise_bandwidth_hz": pd.noise_bandwidth_hz,
+        },
+        "adc": {
+            "range": a.range.name(),
+            "conversion_rate_hz": a.conversion_rate_hz,
+            "noise_rms_v": a.noise_rms_v(),
+            "offset_error_v": a.offset_error_v,
+            "gain_error": a.gain_error,
+            "quantize": a.quantize,
+            "lsb_v": a.range.lsb_v(),
+        },
+        "noise": p.noise,
+    })
+}
+
+/// The manifest for a run: `extra` (the caller's fields: the resolved scenario, its source, ...)
+/// merged with the format, versions, seed, sampling, sensor parameters, columns and flag names.
+pub fn manifest(input: &SimInput<'_>, sensor: &Sensor, t0: DateTime<Utc>, extra: Value) -> Value {
+    let n_units = sensor.n_units();
+    let cols: Vec<Value> = columns(n_units).into_iter().map(|(n, u)| json!({"name": n, "unit": u})).collect();
+    let flags: Vec<Value> = flag_names().into_iter().map(|(b, n)| json!({"bit": b, "name": n})).collect();
+    let offsets: Vec<f64> = (0..n_units).map(|i| sensor.channel_offset_s(i)).collect();
+    let mut m = json!({
+        "format": FORMAT,
+        "skypol_version": env!("CARGO_PKG_VERSION"),
+        "seed": input.sampling.seed,
+        "start_utc": t0.to_rfc3339_opts(SecondsFormat::Micros, true),
+        "rate_hz": input.sampling.rate_hz,
+        "n_samples": input.sampling.n_samples,
+        "channel_offsets_s": offsets,
+        "sensor": sensor_params_json(sensor.params()),
+        "columns": cols,
+        "flags": flags,
+        "conventions": "docs/CONVENTIONS.md: phi from body x toward body y (counter-clockwise seen from above when level), \
+                        heading = azimuth of body x clockwise from north; measured = true + error",
+    });
+    if let (Value::Object(m), Value::Object(e)) = (&mut m, extra) {
+        for (k, v) in e {
+            m.insert(k, v);
+        }
+    }
+    m
+}
+
+/// Streams the run into `dir/samples.csv`, then writes `dir/manifest.json` (with the row and
+/// flag counts added to `extra`). `progress(n)` is called with the number of rows written so far
+/// after each block. The folder must exist.
+pub fn write_dataset(
+    dir: &Path,
+    input: &SimInput<'_>,
+    t0: DateTime<Utc>,
+    extra: Value,
+    progress: &(dyn Fn(u64) + Sync),
+) -> Result<DatasetSummary, DatasetError> {
+    let samples_csv = dir.join("samples.csv");
+    let manifest_json = dir.join("manifest.json");
+    let io_err = |path: &Path| {
+        let path = path.to_path_buf();
+        move |source| DatasetError::Io { path, source }
+    };
+    let mut file = AtomicFile::create(&samples_csv).map_err(io_err(&samples_csv))?;
+    file.write_all(header_line(input.sensor.n_units()).as_bytes()).map_err(io_err(&samples_csv))?;
+    let names = flag_names();
+    let mut counts = vec![0u64; names.len()];
+    let mut n_flagged = 0u64;
+    let mut written = 0u64;
+    for_each_block(
+        input,
+        |row| {
+            let mut s = String::with_capacity(400);
+            format_row(row, t0, &mut s);
+            (s, row.flags)
+        },
+        |_, block| {
+            for (line, flags) in &block {
+                file.write_all(line.as_bytes())?;
+                if *flags != 0 {
+                    n_flagged += 1;
+                    for (c, (bit, _)) in counts.iter_mut().zip(&names) {
+                        if flags & bit != 0 {
+                            *c += 1;
+                        }
+                    }
+                }
+            }
+            written += block.len() as u64;
+            progress(written);
+            Ok(())
+        },
+    )
+    .map_err(io_err(&samples_csv))?;
+    file.commit().map_err(io_err(&samples_csv))?;
+    let flag_counts: Vec<(String, u64)> =
+        names.iter().zip(&counts).map(|((_, n), c)| (n.to_string(), *c)).collect();
+    let mut m = manifest(input, input.sensor, t0, extra);
+    if let Value::Object(o) = &mut m {
+        o.insert("n_flagged".into(), json!(n_flagged));
+        o.insert(
+            "flag_counts".into(),
+            Value::Object(flag_counts.iter().map(|(n, c)| (n.clone(), json!(c))).collect()),
+        );
+    }
+    let text = serde_json::to_string_pretty(&m).unwrap_or_default() + "\n";
+    write_atomic(&manifest_json, text.as_bytes()).map_err(io_err(&manifest_json))?;
+    Ok(DatasetSummary { samples_csv, manifest_json, n_samples: written, n_flagged, flag_counts })
+}
+
+/// A whole run's `samples.csv` in memory (for tests and short runs).
+pub fn csv_string(input: &SimInput<'_>, t0: DateTime<Utc>) -> String {
+    let mut out = header_line(input.sensor.n_units());
+    let _ = for_each_block(
+        input,
+        |row| {
+            let mut s = String::new();
+            format_row(row, t0, &mut s);
+            s
+        },
+        |_, block| -> Result<(), ()> {
+            for l in block {
+                out.push_str(&l);
+            }
+            Ok(())
+        },
+    );
+    out
+}

@@ -13,6 +13,7 @@ pub mod error;
 pub mod heading;
 pub mod io;
 pub mod motion;
+pub mod motion;
 pub mod navigate;
 pub mod protocol;
 pub mod report;
