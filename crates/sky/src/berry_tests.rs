@@ -189,6 +189,21 @@ fn symmetric_about_the_solar_meridian() {
     }
 }
 
+/// Rotation covariance: turning sun and view by the same azimuth leaves the Stokes vector in
+/// the local-meridian basis unchanged (this checks the e^{-2 i phi_s} factor of the chart AoP).
+#[test]
+fn rotation_covariance_in_azimuth() {
+    let a = berry(62.0, 20.0, 40.0);
+    for turn in [17.0, 90.0, 200.0] {
+        let b = berry(62.0, 20.0 + turn, 40.0);
+        for (zen, az) in [(10.0, 40.0), (50.0, 300.0), (80.0, 150.0), (30.0, 200.0)] {
+            let sa = stokes_of(&a, 0.0, dir(zen, az));
+            let sb = stokes_of(&b, 0.0, dir(zen, az + turn));
+            assert!((sa.s - sb.s).abs().max_element() < 1e-11 * sa.s.x, "{sa:?} {sb:?}");
+        }
+    }
+}
+
 /// Pan et al. (2023) offsets by hand: h_s = 30 deg -> Babinet 42.53 - 16.8 = 25.73 deg,
 /// Brewster 56.84 - 7.5 = 49.34 deg; h_s = 10 -> 36.93, 42.24 deg; clamped outside 0-64 deg.
 /// Equal offsets are Berry's single separation.
