@@ -16,6 +16,11 @@
 //!   (optical depths, `F0`); the per-direction work avoids trigonometry (the e-vector is a cross
 //!   product, scattering angles come from dot products).
 //! * Inputs are validated into [`SkyError`] (name, value, allowed range); no I/O, no serde.
+//! * Night and below the horizon: the single-scatter models have no skylight when the sun is
+//!   below the horizon (mu0 <= 0) and none below the observer's horizon (view z <= 0): they
+//!   return zero Stokes vectors with a finite meridian basis, never NaN. Callers flag night with
+//!   `sun_is_up(t)` ([`RayleighSky::sun_is_up`], [`BerrySky::sun_is_up`]) or
+//!   [`SunPosition::is_up`]; [`CloudLayer`] passes the zeros through.
 #![deny(missing_docs)]
 
 pub mod berry;
