@@ -1,10 +1,232 @@
-//! `skypol solve` (not implemented yet).
+//! `skypol solve SAMPLES.csv --method ls|lambrinos|zhao|wls [--calib CALIB.json] [--sensor PRESET|FILE]
+//! --out ANGLES.csv [--summary FILE.json]`: the angle of polarization of every sample.
+//!
+//! Input: `v1_v..vN_v` (volts; from `skypol simulate` or a hardware log), optional `t_s`,
+//! `phi_true_deg` ([`skypol_sim::samples`]). Installation angles: `--calib` (calibrated angles and
+//! biases, subtracted from the voltages, paper eq. 12) over `--sensor` (a preset's or a sensor
+//! file's nominal angles) over the default nominal layout `alpha_i1 = (i - 1) 180 deg / N`,
+//! `alpha_i2 = alpha_i1 + 90 deg` (0/60/120 for N = 3, paper eq. 3).
+//!
+//! Output columns: `t_s` (or `sample`, the 0-based row, when the input has no time), `phi_deg`
+//! ([0, 180), body frame), `d`, `residual_v` (RMS voltage residual over all units), `condition`
+//! (of the system solved), `flags` (`good`, or `|`-joined names: singular, ill_conditioned,
+//! low_degree, degree_above_one) and, when the input has `phi_true_deg`, `phi_err_deg`
+//! (wrapped to [-90, 90)). A singular sample has NaN `phi_deg` and `d` and is always flagged; the
+//! summary statistics skip it and count it.
+
+use std::path::{Path, PathBuf};
+
+use anyhow::Context;
+use rayon::prelude::*;
+use skypol_sim::calibfile::CalibFile;
+use skypol_sim::navigate::{ErrorStats, wrap_axis_err_rad};
+use skypol_sim::samples::{CsvTable, Samples, read_samples};
+use skypol_sim::scenario::sensor::SensorConfig;
+use skypol_solver::{LsSolver, Method, PolOpUnit, Solution, SolveFlags, evenly_spaced_units};
+
+use crate::errors::bad_input;
 
 /// Arguments of `skypol solve`.
 #[derive(clap::Args, Debug)]
-pub struct Args {}
+pub struct Args {
+    /// Samples CSV with columns v1_v..vN_v (and optionally t_s, phi_true_deg).
+    pub samples: PathBuf,
+    /// Angle computation: ls (paper eq. 4-10), lambrinos (units 1-2), zhao (best pair), wls.
+    #[arg(long, default_value = "ls")]
+    pub method: String,
+    /// Calibration file (calib.json from `skypol calibrate`): installation angles and biases.
+    #[arg(long)]
+    pub calib: Option<PathBuf>,
+    /// Sensor preset (polns-xian2014, ideal) or a TOML file with a [sensor] section: its nominal
+    /// installation angles are used when no --calib is given.
+    #[arg(long)]
+    pub sensor: Option<String>,
+    /// Output CSV of angles (written atomically).
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Also write the summary as JSON here.
+    #[arg(long)]
+    pub summary: Option<PathBuf>,
+    /// No summary on stderr.
+    #[arg(long)]
+    pub quiet: bool,
+}
+
+/// Installation angles and biases the solver assumes, and where they came from.
+struct Geometry {
+    units: Vec<PolOpUnit>,
+    biases_v: Vec<f64>,
+    source: String,
+}
+
+/// Nominal installation angles of a sensor preset or sensor/scenario TOML file.
+fn sensor_units(spec: &str) -> anyhow::Result<(Vec<PolOpUnit>, String)> {
+    let params = if let Some(p) = skypol_sensor::presets::preset(spec) {
+        p
+    } else {
+        let path = Path::new(spec);
+        if !path.exists() {
+            return Err(bad_input(format!(
+                "--sensor: `{spec}` is neither a preset ({}) nor an existing file",
+                skypol_sensor::presets::PRESET_NAMES.join(", ")
+            )));
+        }
+        let text = std::fs::read_to_string(path).with_context(|| format!("reading {spec}"))?;
+        let value: toml::Table =
+            toml::from_str(&text).map_err(|e| bad_input(format!("{spec}: not valid TOML: {e}")))?;
+        // A scenario file (with a [sensor] table) or a bare sensor section.
+        let section = match value.get("sensor") {
+            Some(toml::Value::Table(t)) => t.clone(),
+            _ => value,
+        };
+        let cfg: SensorConfig = section
+            .try_into()
+            .map_err(|e| bad_input(format!("{spec}: [sensor] section is not valid: {e}")))?;
+        cfg.build_params(spec)?
+    };
+    let units = params
+        .units
+        .iter()
+        .map(|u| PolOpUnit { alpha1_rad: u.alpha_nominal_rad[0], alpha2_rad: u.alpha_nominal_rad[1] })
+        .collect();
+    Ok((units, format!("--sensor {spec} (nominal angles)")))
+}
+
+fn geometry(args: &Args, n_units: usize) -> anyhow::Result<Geometry> {
+    let from_sensor = args.sensor.as_deref().map(sensor_units).transpose()?;
+    if let Some((u, src)) = &from_sensor
+        && u.len() != n_units
+    {
+        return Err(bad_input(format!(
+            "{src}: the sensor has {} units but {} has {n_units} voltage columns",
+            u.len(),
+            args.samples.display()
+        )));
+    }
+    if let Some(path) = &args.calib {
+        let c = CalibFile::load(path)?;
+        if c.biases_v.len() != n_units {
+            return Err(bad_input(format!(
+                "{}: calibration for {} units, but {} has {n_units} voltage columns",
+                path.display(),
+                c.biases_v.len(),
+                args.samples.display()
+            )));
+        }
+        let units = c.installation_angles_deg.iter().map(|a| PolOpUnit::from_deg(a[0], a[1])).collect();
+        return Ok(Geometry { units, biases_v: c.biases_v, source: format!("--calib {}", path.display()) });
+    }
+    let (units, source) = from_sensor.unwrap_or_else(|| {
+        (evenly_spaced_units(n_units), format!("nominal layout (i-1)*180/{n_units} deg, crossed pairs"))
+    });
+    Ok(Geometry { units, biases_v: vec![0.0; n_units], source })
+}
+
+/// Solves every sample (in parallel; the result does not depend on the thread count).
+fn solve_all(method: Method, samples: &Samples, g: &Geometry) -> anyhow::Result<Vec<Solution>> {
+    let n = samples.n_units();
+    let mut volts = samples.all_voltages_v().to_vec();
+    for row in volts.chunks_exact_mut(n) {
+        skypol_solver::subtract_biases(row, &g.biases_v);
+    }
+    // Validate the geometry once (degenerate angles are a bad input, not a per-row flag).
+    let ls = LsSolver::new(&g.units).map_err(|e| bad_input(format!("{}: {e}", g.source)))?;
+    let mut out = vec![Solution::invalid(SolveFlags::GOOD); samples.len()];
+    const CHUNK: usize = 4096;
+    match method {
+        Method::LeastSquares => {
+            out.par_chunks_mut(CHUNK)
+                .zip(volts.par_chunks(CHUNK * n))
+                .try_for_each(|(o, v)| ls.solve_batch(v, o).map_err(|e| anyhow::anyhow!("internal: {e}")))?;
+        }
+        m => {
+            out.par_iter_mut().zip(volts.par_chunks(n)).enumerate().try_for_each(|(i, (o, v))| {
+                *o = skypol_solver::solve(m, v, &g.units).map_err(|e| {
+                    bad_input(format!("{}: row {}: {e} ({})", samples.source, i + 1, g.source))
+                })?;
+                Ok::<(), anyhow::Error>(())
+            })?;
+        }
+    }
+    Ok(out)
+}
 
 /// Runs `skypol solve`.
-pub fn run(_args: Args) -> anyhow::Result<()> {
-    anyhow::bail!("`skypol solve` is not implemented yet")
+pub fn run(args: Args) -> anyhow::Result<()> {
+    let method: Method = args.method.parse().map_err(|e: String| bad_input(format!("--method: {e}")))?;
+    if let Some(dir) = args.out.parent().filter(|p| !p.as_os_str().is_empty())
+        && !dir.is_dir()
+    {
+        return Err(bad_input(format!(
+            "--out {}: folder {} does not exist",
+            args.out.display(),
+            dir.display()
+        )));
+    }
+    let samples = read_samples(&args.samples)?;
+    let g = geometry(&args, samples.n_units())?;
+    let sols = solve_all(method, &samples, &g)?;
+
+    let phi_deg: Vec<f64> = sols.iter().map(|s| s.phi_rad.to_degrees()).collect();
+    let errors: Option<Vec<f64>> = samples.phi_true_deg().map(|truth| {
+        sols.iter()
+            .zip(truth)
+            .map(|(s, t)| wrap_axis_err_rad(s.phi_rad - t.to_radians()).to_degrees())
+            .collect()
+    });
+    let mut table = match samples.t_s() {
+        Some(t) => CsvTable::new().with_f64("t_s", t.to_vec()),
+        None => CsvTable::new().with_u64("sample", (0..samples.len() as u64).collect()),
+    };
+    table = table
+        .with_f64("phi_deg", phi_deg)
+        .with_f64("d", sols.iter().map(|s| s.d).collect())
+        .with_f64("residual_v", sols.iter().map(|s| s.residual).collect())
+        .with_f64("condition", sols.iter().map(|s| s.condition).collect())
+        .with_text("flags", sols.iter().map(|s| s.flags.to_string()).collect());
+    if let Some(e) = &errors {
+        table = table.with_f64("phi_err_deg", e.clone());
+    }
+    table.write_atomic(&args.out).with_context(|| format!("writing {}", args.out.display()))?;
+
+    // Summary: error statistics over the samples with a finite angle, and the flag counts.
+    let stats = errors.as_ref().map(|e| ErrorStats::of(e.iter().map(|&x| Some(x).filter(|x| x.is_finite()))));
+    let mut flag_counts = serde_json::Map::new();
+    for name in ["singular", "ill_conditioned", "low_degree", "degree_above_one", "nonfinite_input"] {
+        let c = sols.iter().filter(|s| s.flags.names().contains(&name)).count();
+        flag_counts.insert(name.into(), c.into());
+    }
+    let n_flagged = sols.iter().filter(|s| !s.flags.is_good()).count();
+    let summary = serde_json::json!({
+        "samples_file": args.samples.display().to_string(),
+        "method": method.name(),
+        "samples": samples.len(),
+        "units": samples.n_units(),
+        "geometry": g.source,
+        "flagged": n_flagged,
+        "flag_counts": flag_counts,
+        "phi_err_deg": stats,
+    });
+    if let Some(path) = &args.summary {
+        let bytes = serde_json::to_vec_pretty(&summary)?;
+        skypol_sim::io::write_atomic(path, &bytes).with_context(|| format!("writing {}", path.display()))?;
+    }
+    if !args.quiet {
+        eprintln!(
+            "solve: {} samples, {} units, method {}, {}; {} flagged; wrote {}",
+            samples.len(),
+            samples.n_units(),
+            method.name(),
+            g.source,
+            n_flagged,
+            args.out.display()
+        );
+        if let Some(s) = stats {
+            eprintln!(
+                "phi error (deg, wrapped to [-90, 90)): max |e| {:.4}, mean {:.4}, std {:.4} over {} samples ({} without an angle)",
+                s.max_abs, s.mean, s.std, s.n, s.n_missing
+            );
+        }
+    }
+    Ok(())
 }

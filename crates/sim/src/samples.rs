@@ -134,7 +134,7 @@ impl Samples {
         Some(match &c.first_bad {
             Some((row, line, text)) => Err(InputError::new(
                 &self.source,
-                format!("row {row} (line {line}), column `{name}`"),
+                format!("row {row} (line {line}), column {name}"),
                 format!("{text:?}"),
                 "a number",
             )),
@@ -238,7 +238,7 @@ pub fn parse_samples(source: &str, reader: impl Read) -> Result<Samples, InputEr
         let finite = |k: usize, allowed: &str| -> Result<f64, InputError> {
             let cell = record.get(k).unwrap_or("");
             let name = &header[k];
-            let key = format!("row {row} (line {line}), column `{name}`");
+            let key = format!("row {row} (line {line}), column {name}");
             match cell.parse::<f64>() {
                 Ok(x) if x.is_finite() => Ok(x),
                 Ok(x) => Err(InputError::new(
@@ -292,7 +292,7 @@ pub fn parse_samples(source: &str, reader: impl Read) -> Result<Samples, InputEr
 /// One column of a [`CsvTable`].
 #[derive(Clone, Debug, PartialEq)]
 pub enum Column {
-    /// Numbers, written with Rust's shortest round-trip formatting (`NaN` for NaN).
+    /// Numbers, written with Rust's shortest round-trip formatting (`1.5`, `3e-17`, `NaN`).
     F64(Vec<f64>),
     /// Integers (flags, counts).
     U64(Vec<u64>),
@@ -311,7 +311,8 @@ impl Column {
 
     fn cell(&self, i: usize) -> String {
         match self {
-            Column::F64(v) => v[i].to_string(),
+            // Debug: shortest round-trip digits, exponent notation for very small/large values.
+            Column::F64(v) => format!("{:?}", v[i]),
             Column::U64(v) => v[i].to_string(),
             Column::Text(v) => v[i].clone(),
         }
@@ -405,7 +406,7 @@ mod tests {
         assert!(s.column("nope").is_none());
         // A text column is fine until somebody asks for it as numbers.
         let e = s.column("note").unwrap().unwrap_err();
-        assert!(e.key.contains("row 1") && e.key.contains("`note`"), "{e}");
+        assert!(e.key.contains("row 1") && e.key.contains("column note"), "{e}");
         let e = s.require_column("turntable_deg", "--rotation-column").unwrap_err();
         assert!(e.allowed.contains("turntable_deg") && e.allowed.contains("--rotation-column"), "{e}");
     }
@@ -444,15 +445,15 @@ mod tests {
     fn errors_name_row_column_value_and_allowed() {
         let e = parse("v1_v,v2_v\n0.1,0.2\n0.1,abc\n").unwrap_err();
         assert_eq!(e.source, "s.csv");
-        assert!(e.key.contains("row 2") && e.key.contains("line 3") && e.key.contains("`v2_v`"), "{e}");
+        assert!(e.key.contains("row 2") && e.key.contains("line 3") && e.key.contains("column v2_v"), "{e}");
         assert!(e.value.contains("abc") && e.allowed.contains("number"), "{e}");
 
         let e = parse("v1_v,v2_v\n0.1,NaN\n").unwrap_err();
         assert!(e.key.contains("row 1") && e.value == "NaN" && e.allowed.contains("finite"), "{e}");
         let e = parse("v1_v,v2_v\n0.1,\n").unwrap_err();
-        assert!(e.key.contains("`v2_v`"), "{e}");
+        assert!(e.key.contains("column v2_v"), "{e}");
         let e = parse("v1_v,v2_v,t_s\n0.1,0.2,inf\n").unwrap_err();
-        assert!(e.key.contains("`t_s`"), "{e}");
+        assert!(e.key.contains("column t_s"), "{e}");
 
         // Too few units, gaps, duplicates, ragged rows.
         let e = parse("t_s,v1_v\n0,0.1\n").unwrap_err();
@@ -471,7 +472,7 @@ mod tests {
     #[test]
     fn header_only_is_empty_and_missing_file_is_an_error() {
         let s = parse("v1_v,v2_v,v3_v\n").unwrap();
-        assert!(s.is_empty() && s.len() == 0 && s.n_units() == 3);
+        assert!(s.is_empty() && s.n_units() == 3);
         let e = read_samples(Path::new("/nonexistent/samples.csv")).unwrap_err();
         assert!(e.source.contains("nonexistent") && e.key == "(file)", "{e}");
     }
