@@ -13,7 +13,6 @@ pub mod error;
 pub mod heading;
 pub mod io;
 pub mod motion;
-pub mod motion;
 pub mod navigate;
 pub mod protocol;
 pub mod report;
@@ -23,6 +22,7 @@ pub mod samples;
 pub mod scenario;
 pub mod seed;
 pub mod simulate;
+pub mod snapshot;
 pub mod sweep;
 pub mod sweep_run;
 

@@ -235,6 +235,7 @@ pub fn run_scenario(
 
     let mut files = vec!["samples.csv".to_string(), "manifest.json".into(), "navigation.csv".into()];
     files.extend(write_plots(out_dir, &methods, &nav_rows, &zenith_dop, stride)?);
+    files.extend(write_snapshots(out_dir, &prep)?);
     files.push("summary.json".into());
     files.push("report.md".into());
 
@@ -259,6 +260,32 @@ pub fn run_scenario(
     let md_path = out_dir.join("report.md");
     write_atomic(&md_path, report::report_markdown(&summary).as_bytes()).map_err(write_err(&md_path))?;
     Ok(summary)
+}
+
+/// The sky (DoP) at the first and the last sample with the sensor's fields of view drawn on it.
+fn write_snapshots(out_dir: &Path, prep: &Prepared) -> Result<Vec<String>, RunError> {
+    let p = prep.sensor.params();
+    let boresights: Vec<DVec3> = p.units.iter().map(|u| u.boresight_body).collect();
+    let mut names = Vec::new();
+    for (name, t_s) in [("sky_start.png", 0.0), ("sky_end.png", prep.sampling.last_t_s())] {
+        let [h, pitch, roll] = prep.motion.nominal_hpr_rad(t_s);
+        let attitude = skypol_polar::attitude::from_heading_pitch_roll(h, pitch, roll);
+        let t_unix = prep.t0_unix_s + t_s;
+        let sun = prep.sun.at(t_unix).dir_world();
+        let path = out_dir.join(name);
+        let png = crate::snapshot::dop_snapshot_png(
+            prep.light.as_ref(),
+            t_unix,
+            attitude,
+            &boresights,
+            p.fov_half_angle_rad,
+            Some(sun),
+        )
+        .map_err(|message| RunError::Write { path: path.clone(), message })?;
+        write_atomic(&path, &png).map_err(write_err(&path))?;
+        names.push(name.to_string());
+    }
+    Ok(names)
 }
 
 /// Heading error, phi error and zenith DoP vs time, as PNG line plots. Returns the file names.
