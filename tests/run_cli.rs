@@ -204,3 +204,58 @@ fn oversized_sweep_needs_yes() {
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(err.contains("4 runs") && err.contains("--yes"), "{err}");
 }
+
+/// A run killed with SIGKILL mid-way leaves no file that looks complete: the samples being
+/// streamed exist only under their temporary name. A rerun with --force completes.
+#[cfg(unix)]
+#[test]
+fn killed_run_leaves_no_complete_looking_file() {
+    let tmp = tempfile::tempdir().unwrap();
+    let long = SHORT.replace("duration_s = 3.0", "duration_s = 3000.0");
+    let scn = write_scenario(tmp.path(), "long.toml", &long);
+    let out = tmp.path().join("run");
+    let mut child = skypol().arg("run").arg(&scn).arg("--quiet").arg("--out").arg(&out).spawn().unwrap();
+    // Wait until the run has started streaming, then kill it.
+    let partial = out.join(".samples.csv.partial");
+    let t0 = std::time::Instant::now();
+    while !partial.exists() && t0.elapsed().as_secs() < 60 {
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    std::thread::sleep(std::time::Duration::from_millis(200));
+    child.kill().unwrap();
+    let status = child.wait().unwrap();
+    assert!(!status.success());
+    for f in ["samples.csv", "navigation.csv", "summary.json", "report.md", "manifest.json"] {
+        assert!(!out.join(f).exists(), "{f} looks complete after a kill");
+    }
+    let short = write_scenario(tmp.path(), "short.toml", SHORT);
+    run_ok(skypol().arg("run").arg(&short).args(["--quiet", "--force", "--out"]).arg(&out));
+    assert!(out.join("summary.json").is_file());
+    assert!(!partial.exists(), "leftover temporary file removed");
+}
+
+/// A sweep interrupted after some runs, resumed with --resume, gives the same table as an
+/// uninterrupted one, and redoes only the missing runs.
+#[test]
+fn resumed_sweep_matches_uninterrupted() {
+    let tmp = tempfile::tempdir().unwrap();
+    let scn = write_scenario(tmp.path(), "sweep.toml", SWEEP);
+    let whole = tmp.path().join("whole");
+    run_ok(skypol().arg("run").arg(&scn).arg("--quiet").arg("--out").arg(&whole));
+    // Simulate an interruption: keep runs 0 and 1, drop the rest and the table.
+    let part = tmp.path().join("part");
+    run_ok(skypol().arg("run").arg(&scn).arg("--quiet").arg("--out").arg(&part));
+    std::fs::remove_file(part.join("results.csv")).unwrap();
+    for i in [2, 3] {
+        std::fs::remove_dir_all(part.join("runs").join(format!("run-{i:05}"))).unwrap();
+    }
+    let kept = std::fs::metadata(part.join("runs/run-00000/result_row.csv")).unwrap().modified().unwrap();
+    run_ok(skypol().arg("run").arg(&scn).args(["--quiet", "--resume", "--out"]).arg(&part));
+    assert_eq!(
+        std::fs::read_to_string(part.join("results.csv")).unwrap(),
+        std::fs::read_to_string(whole.join("results.csv")).unwrap()
+    );
+    let after = std::fs::metadata(part.join("runs/run-00000/result_row.csv")).unwrap().modified().unwrap();
+    assert_eq!(kept, after, "complete runs are not redone");
+    assert_eq!(tree(&part.join("runs")), tree(&whole.join("runs")));
+}
