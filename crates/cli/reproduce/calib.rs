@@ -1,6 +1,302 @@
-//! `skypol reproduce table2, table3, figure7, figure8`.
+//! `skypol reproduce table2, table3, figure7, figure8`: the calibration results of Xian et al.
+//! (2014). The computation is `skypol_sim::reproduce::calib_paper` (its docs list the data sets);
+//! this module writes CSV (+ PNG for the figures) and a text summary (`WHAT.txt`, also printed).
+//!
+//! Files in `--out`:
+//! * table2: `table2.csv` (ours and the paper's rows), `table2_noise.csv` (1 mV noise, 10 and
+//!   1000 samples per position over `--draws` draws: mean, spread, mean standard error),
+//!   `table2_basin.csv` + `table2_basin.png` (convergence of GN and LM from random errors).
+//! * table3: `table3.csv` (truth = paper's final values, recovered, standard error).
+//! * figure7: `figure7.csv` + `figure7.png` (angle error on the calibration data, before and
+//!   after GN and LS-SVM).
+//! * figure8: `figure8.csv` + `figure8.png` (after GN and LS-SVM on fresh data, d = 0.4 and 0.8).
+
+use std::fmt::Write as _;
+use std::path::Path;
+
+use anyhow::Context;
+use skypol_render::plot::{LinePlot, render_png};
+use skypol_sim::reproduce::calib_paper::{
+    self, PAPER_TABLE2, PAPER_TABLE3_ANGLES_DEG, PAPER_TABLE3_BIASES_MV, TABLE2_COLUMNS, curve_stats,
+};
+use skypol_sim::samples::CsvTable;
 
 /// Runs one of table2, table3, figure7, figure8.
 pub fn run(args: &super::Args) -> anyhow::Result<()> {
-    anyhow::bail!("`skypol reproduce {}` is not implemented yet", args.what)
+    std::fs::create_dir_all(&args.out).with_context(|| format!("creating {}", args.out.display()))?;
+    let summary = match args.what.as_str() {
+        "table2" => table2(args)?,
+        "table3" => table3(args)?,
+        "figure7" | "figure8" => figures(args)?,
+        other => anyhow::bail!("reproduce/calib: `{other}` is not a calibration reproduction"),
+    };
+    let path = args.out.join(format!("{}.txt", args.what));
+    skypol_sim::io::write_atomic(&path, summary.as_bytes())
+        .with_context(|| format!("writing {}", path.display()))?;
+    if !args.quiet {
+        print!("{summary}");
+        eprintln!("wrote {}", args.out.display());
+    }
+    Ok(())
+}
+
+fn write_csv(t: CsvTable, dir: &Path, name: &str) -> anyhow::Result<()> {
+    let p = dir.join(name);
+    t.write_atomic(&p).with_context(|| format!("writing {}", p.display()))
+}
+
+fn write_png(plot: &LinePlot, dir: &Path, name: &str) -> anyhow::Result<()> {
+    let bytes = render_png(plot, 1000, 600).map_err(|e| anyhow::anyhow!("rendering {name}: {e}"))?;
+    let p = dir.join(name);
+    skypol_sim::io::write_atomic(&p, &bytes).with_context(|| format!("writing {}", p.display()))
+}
+
+fn fmt8(v: &[f64; 8]) -> String {
+    v.iter().map(|x| format!("{x:8.3}")).collect::<Vec<_>>().join(" ")
+}
+
+fn table2(args: &super::Args) -> anyhow::Result<String> {
+    let t = calib_paper::table2(args.draws.max(2), args.seed)?;
+    let mut s = String::new();
+    writeln!(s, "Table 2 (Xian et al. 2014): iterative LS calibration, noise-free, d = 0.7, 21 positions")?;
+    writeln!(
+        s,
+        "0, 9.2072, ..., 184.144 deg (reference position kept with Delta phi = 0), zero initial guess."
+    )?;
+    writeln!(s, "{:<22} {}", "row", TABLE2_COLUMNS.map(|c| format!("{c:>8}")).join(" "))?;
+    let (mut src, mut label, mut cols) = (Vec::new(), Vec::new(), vec![Vec::new(); 8]);
+    let mut ind = Vec::new();
+    let mut push = |who: &str, l: &str, v: &[f64; 8], e: f64, s: &mut String| -> std::fmt::Result {
+        src.push(who.to_string());
+        label.push(l.to_string());
+        for c in 0..8 {
+            cols[c].push(v[c]);
+        }
+        ind.push(e);
+        writeln!(s, "{:<22} {}", format!("{who} {l}"), fmt8(v))
+    };
+    push("paper", PAPER_TABLE2[0].0, &PAPER_TABLE2[0].1, f64::NAN, &mut s)?;
+    for (it, paper_row) in [(0usize, 1usize), (1, 2), (2, 3), (5, 4)] {
+        push("ours", &format!("iteration {it}"), &t.iterations[it], t.indicators[it], &mut s)?;
+        push("paper", PAPER_TABLE2[paper_row].0, &PAPER_TABLE2[paper_row].1, f64::NAN, &mut s)?;
+    }
+    let mut csv = CsvTable::new().with_text("source", src).with_text("row", label);
+    for (c, v) in cols.into_iter().enumerate() {
+        csv = csv.with_f64(TABLE2_COLUMNS[c], v);
+    }
+    write_csv(csv.with_f64("indicator", ind), &args.out, "table2.csv")?;
+
+    writeln!(
+        s,
+        "\nWith 1 mV white noise ({} draws; mean, spread over the draws, mean reported standard error):",
+        args.draws.max(2)
+    )?;
+    let mut n = CsvTable::new();
+    let (mut spp, mut stat, mut conv, mut cols) = (Vec::new(), Vec::new(), Vec::new(), vec![Vec::new(); 8]);
+    for r in &t.noisy {
+        writeln!(
+            s,
+            "  {} samples/position ({} of {} converged, {:.1} iterations on average):",
+            r.samples_per_position, r.converged, r.draws, r.mean_iterations
+        )?;
+        for (name, v) in [("mean", &r.mean), ("spread", &r.spread), ("mean_se", &r.mean_se)] {
+            writeln!(s, "    {name:<8} {}", fmt8(v))?;
+            spp.push(r.samples_per_position as u64);
+            stat.push(name.to_string());
+            conv.push(r.converged as u64);
+            for c in 0..8 {
+                cols[c].push(v[c]);
+            }
+        }
+    }
+    n = n.with_u64("samples_per_position", spp).with_text("statistic", stat).with_u64("converged", conv);
+    for (c, v) in cols.into_iter().enumerate() {
+        n = n.with_f64(TABLE2_COLUMNS[c], v);
+    }
+    write_csv(n, &args.out, "table2_noise.csv")?;
+    writeln!(
+        s,
+        "  The paper's final accuracy (0.01 deg, 0.03 mV) is reached only noise-free: with 1 mV noise the \
+         standard errors above are what 210 or 21 000 measurements can give."
+    )?;
+
+    writeln!(s, "\nBasin of convergence (beyond the paper; noise-free, zero initial guess, random errors):")?;
+    writeln!(s, "  {:>10} {:>7} {:>6} {:>6}", "max_err_deg", "trials", "GN", "LM")?;
+    for b in &t.basin {
+        writeln!(
+            s,
+            "  {:>10.1} {:>7} {:>6} {:>6}",
+            b.max_error_deg, b.trials, b.gn_converged, b.lm_converged
+        )?;
+    }
+    let frac = |f: &dyn Fn(&calib_paper::BasinRow) -> usize| {
+        t.basin.iter().map(|b| (b.max_error_deg, f(b) as f64 / b.trials as f64)).collect::<Vec<_>>()
+    };
+    let plot = LinePlot {
+        y_range: Some((0.0, 1.05)),
+        ..LinePlot::new(
+            "Basin of convergence: fraction of random truths recovered from a zero initial guess",
+            "bound of the installation errors (deg)",
+            "fraction converged",
+        )
+        .with_series("Gauss-Newton (paper)", frac(&|b| b.gn_converged))
+        .with_series("Levenberg-Marquardt", frac(&|b| b.lm_converged))
+    };
+    write_png(&plot, &args.out, "table2_basin.png")?;
+    write_csv(
+        CsvTable::new()
+            .with_f64("max_error_deg", t.basin.iter().map(|b| b.max_error_deg).collect())
+            .with_u64("trials", t.basin.iter().map(|b| b.trials as u64).collect())
+            .with_u64("gn_converged", t.basin.iter().map(|b| b.gn_converged as u64).collect())
+            .with_u64("lm_converged", t.basin.iter().map(|b| b.lm_converged as u64).collect()),
+        &args.out,
+        "table2_basin.csv",
+    )?;
+    Ok(s)
+}
+
+fn table3(args: &super::Args) -> anyhow::Result<String> {
+    let t = calib_paper::table3(args.seed).map_err(|e| anyhow::anyhow!("table3: {e}"))?;
+    let mut s = String::new();
+    writeln!(
+        s,
+        "Table 3 (Xian et al. 2014), simulated: polns-xian2014 sensor model under the LCD source (d = 0.9),"
+    )?;
+    writeln!(
+        s,
+        "20 steps of 9.2072 deg, 10 s at 100 Hz, 10 random epochs per step ({} measurements); truth = the paper's final values.",
+        t.n_measurements
+    )?;
+    writeln!(
+        s,
+        "Voltage noise: {:.2} mV rms, largest deviation from a step's mean {:.2} mV (paper: < 5 mV).",
+        t.voltage_rms_mv, t.voltage_peak_dev_mv
+    )?;
+    writeln!(s, "{:<10} {:>8} {:>10} {:>10} {:>8}", "parameter", "initial", "truth", "recovered", "se")?;
+    let (mut name, mut init, mut truth, mut rec, mut se) = (vec![], vec![], vec![], vec![], vec![]);
+    let nominal = skypol_calib::paper_nominal_rad();
+    for i in 0..3 {
+        for j in 0..2 {
+            name.push(format!("alpha{}{}_deg", i + 1, j + 1));
+            init.push(nominal[i][j].to_degrees());
+            truth.push(PAPER_TABLE3_ANGLES_DEG[i][j]);
+            rec.push(t.angles_deg[i][j]);
+            se.push(t.angles_se_deg[i][j]);
+        }
+    }
+    for i in 0..3 {
+        name.push(format!("b{}_mv", i + 1));
+        init.push(0.0);
+        truth.push(t.truth_biases_mv[i]);
+        rec.push(t.biases_mv[i]);
+        se.push(t.biases_se_mv[i]);
+    }
+    name.push("phi0_deg".into());
+    init.push(0.0);
+    truth.push(t.truth_phi0_deg);
+    rec.push(t.phi0_deg.0);
+    se.push(t.phi0_deg.1);
+    for k in 0..name.len() {
+        writeln!(s, "{:<10} {:>8.2} {:>10.3} {:>10.3} {:>8.3}", name[k], init[k], truth[k], rec[k], se[k])?;
+    }
+    writeln!(
+        s,
+        "paper biases (mV): {:?}; the truth column adds the ADC offset (0 in the preset).",
+        PAPER_TABLE3_BIASES_MV
+    )?;
+    writeln!(
+        s,
+        "Angle error relative to the turntable (std / max |dev| deg): before {:.3} / {:.3}, after {:.3} / {:.3}; \
+         mean LS degree after calibration {:.3} (the wire grids' finite extinction lowers it from 0.9).",
+        t.before_deg.0, t.before_deg.1, t.after_deg.0, t.after_deg.1, t.mean_d
+    )?;
+    writeln!(s, "Stopped: {:?} after {} iterations.", t.calibration.stop, t.calibration.history.len() - 1)?;
+    write_csv(
+        CsvTable::new()
+            .with_text("parameter", name)
+            .with_f64("initial", init)
+            .with_f64("truth", truth)
+            .with_f64("recovered", rec)
+            .with_f64("standard_error", se),
+        &args.out,
+        "table3.csv",
+    )?;
+    Ok(s)
+}
+
+fn figures(args: &super::Args) -> anyhow::Result<String> {
+    let f = calib_paper::figures78(args.seed)?;
+    let mut s = String::new();
+    let fig7 = args.what == "figure7";
+    writeln!(
+        s,
+        "{} (Xian et al. 2014): Table 2 errors, 1 mV noise, one sample per degree 0..180; calibrated at d = 0.7.",
+        if fig7 { "Figure 7" } else { "Figure 8" }
+    )?;
+    writeln!(
+        s,
+        "Errors relative to the turntable: subtracted mean errors on the calibration set (deg): raw {:.3}, GN {:.3}, LS-SVM {:.3}.",
+        f.offsets_deg[0], f.offsets_deg[1], f.offsets_deg[2]
+    )?;
+    writeln!(s, "{:<18} {:>10} {:>10} {:>10}   (std / max |err|, deg)", "data set", "raw", "GN", "LS-SVM")?;
+    for c in &f.sets {
+        let st = |v: &[f64]| {
+            let (_, sd, mx) = curve_stats(v);
+            format!("{sd:.3}/{mx:.3}")
+        };
+        let name = if c.is_calibration_set {
+            format!("d = {} (calib.)", c.d)
+        } else {
+            format!("d = {} (fresh)", c.d)
+        };
+        writeln!(s, "{:<18} {:>10} {:>10} {:>10}", name, st(&c.raw_deg), st(&c.gn_deg), st(&c.lssvm_deg))?;
+    }
+    let pts = |x: &[f64], y: &[f64]| x.iter().copied().zip(y.iter().copied()).collect::<Vec<_>>();
+    if fig7 {
+        let c = &f.sets[0];
+        write_csv(
+            CsvTable::new()
+                .with_f64("phi_true_deg", c.phi_true_deg.clone())
+                .with_f64("err_raw_deg", c.raw_deg.clone())
+                .with_f64("err_gn_deg", c.gn_deg.clone())
+                .with_f64("err_lssvm_deg", c.lssvm_deg.clone()),
+            &args.out,
+            "figure7.csv",
+        )?;
+        let plot = LinePlot::new(
+            "Figure 7: angle error before and after calibration (calibration data, d = 0.7)",
+            "input angle of polarization (deg)",
+            "angle error (deg)",
+        )
+        .with_series("before calibration (LS, nominal)", pts(&c.phi_true_deg, &c.raw_deg))
+        .with_series("after iterative LS calibration", pts(&c.phi_true_deg, &c.gn_deg))
+        .with_series("after LS-SVM compensation (Zhao)", pts(&c.phi_true_deg, &c.lssvm_deg));
+        write_png(&plot, &args.out, "figure7.png")?;
+    } else {
+        let fresh: Vec<_> = f.sets.iter().filter(|c| !c.is_calibration_set).collect();
+        let mut t = CsvTable::new();
+        let (mut d, mut phi, mut gn, mut sv) = (vec![], vec![], vec![], vec![]);
+        let mut plot = LinePlot::new(
+            "Figure 8: angle error after calibration at d = 0.7, on fresh data at d = 0.4 and 0.8",
+            "input angle of polarization (deg)",
+            "angle error (deg)",
+        );
+        for c in &fresh {
+            d.extend(std::iter::repeat_n(c.d, c.phi_true_deg.len()));
+            phi.extend_from_slice(&c.phi_true_deg);
+            gn.extend_from_slice(&c.gn_deg);
+            sv.extend_from_slice(&c.lssvm_deg);
+            plot = plot
+                .with_series(format!("iterative LS, d = {}", c.d), pts(&c.phi_true_deg, &c.gn_deg))
+                .with_series(format!("LS-SVM, d = {}", c.d), pts(&c.phi_true_deg, &c.lssvm_deg));
+        }
+        t = t
+            .with_f64("d", d)
+            .with_f64("phi_true_deg", phi)
+            .with_f64("err_gn_deg", gn)
+            .with_f64("err_lssvm_deg", sv);
+        write_csv(t, &args.out, "figure8.csv")?;
+        write_png(&plot, &args.out, "figure8.png")?;
+    }
+    Ok(s)
 }
