@@ -8,8 +8,10 @@
 //! * [`cyclic`]: a cyclic hue wheel for 180-deg-periodic AoP, three RGB cosines 120 deg apart,
 //!   `c_j(t) = 0.5 + 0.5 cos(2 pi (t - j / 3))`: continuous and exactly periodic (`c(0) = c(1)`),
 //!   constant channel sum; *not* perceptually uniform (an HSV-like wheel, as noted in the metadata).
-//! * [`log_tone`]: radiance tone mapping, logarithmic over [`RADIANCE_DECADES`] decades below the
-//!   maximum: `t = clamp(1 + log10(L / L_max) / D, 0, 1)`, shown as grey `t`.
+//! * [`log_tone_over`]: radiance tone mapping, logarithmic over `D` decades below the maximum:
+//!   `t = clamp(1 + log10(L / L_max) / D, 0, 1)`, shown as grey `t`; the previews choose `D` from
+//!   the sky's own dynamic range ([`radiance_decades`]), so that a clear sky (max/min of a few)
+//!   shows its gradients and a sky with dark clouds is still capped at [`RADIANCE_DECADES`].
 
 /// `(index in the 256-entry table, [r, g, b])`: viridis control points (see the module docs).
 const VIRIDIS_POINTS: [(u8, [f32; 3]); 17] = [
@@ -32,8 +34,27 @@ const VIRIDIS_POINTS: [(u8, [f32; 3]); 17] = [
     (255, [0.993248, 0.906157, 0.143936]),
 ];
 
-/// Number of decades of radiance shown by [`log_tone`] (black = `L_max / 10^D`).
+/// Largest number of decades of radiance shown by the tone mapping (black = `L_max / 10^D`); the
+/// fixed `D` of [`log_tone`].
 pub const RADIANCE_DECADES: f64 = 3.0;
+
+/// Smallest number of decades shown by [`radiance_decades`] (a nearly uniform sky stays grey-ish
+/// instead of having its noise stretched to black and white).
+pub const MIN_RADIANCE_DECADES: f64 = 0.25;
+
+/// Margin on the sky's own range in [`radiance_decades`]: the darkest pixel maps to grey
+/// `1 - 1/RANGE_MARGIN` (~0.09), not to black.
+const RANGE_MARGIN: f64 = 1.1;
+
+/// Decades for the tone mapping of a sky whose positive radiance spans `[l_min, l_max]`:
+/// `clamp(1.1 log10(l_max / l_min), 0.25, 3)`; [`RADIANCE_DECADES`] if the range is empty or not
+/// positive.
+pub fn radiance_decades(l_min: f64, l_max: f64) -> f64 {
+    if !(l_min > 0.0 && l_max >= l_min && l_max.is_finite()) {
+        return RADIANCE_DECADES;
+    }
+    (RANGE_MARGIN * (l_max / l_min).log10()).clamp(MIN_RADIANCE_DECADES, RADIANCE_DECADES)
+}
 
 fn to_u8(x: f32) -> u8 {
     (x.clamp(0.0, 1.0) * 255.0 + 0.5) as u8
@@ -59,13 +80,19 @@ pub fn cyclic(t: f64) -> [u8; 3] {
     [0.0, 1.0, 2.0].map(|j: f64| to_u8((0.5 + 0.5 * (std::f64::consts::TAU * (t - j / 3.0)).cos()) as f32))
 }
 
-/// Logarithmic tone mapping of radiance `l` against the maximum `l_max` (see the module docs):
-/// grey level in `[0, 1]`; 0 if `l_max <= 0` or `l <= 0`.
+/// Logarithmic tone mapping of radiance `l` against the maximum `l_max` over [`RADIANCE_DECADES`]
+/// decades (see the module docs): grey level in `[0, 1]`; 0 if `l_max <= 0` or `l <= 0`.
 pub fn log_tone(l: f64, l_max: f64) -> f64 {
-    if !(l_max > 0.0 && l > 0.0) {
+    log_tone_over(l, l_max, RADIANCE_DECADES)
+}
+
+/// Logarithmic tone mapping of `l` against `l_max` over `decades` (> 0) decades: grey level in
+/// `[0, 1]`; 0 if `l_max <= 0`, `l <= 0` or `decades <= 0`.
+pub fn log_tone_over(l: f64, l_max: f64, decades: f64) -> f64 {
+    if !(l_max > 0.0 && l > 0.0 && decades > 0.0) {
         return 0.0;
     }
-    (1.0 + (l / l_max).log10() / RADIANCE_DECADES).clamp(0.0, 1.0)
+    (1.0 + (l / l_max).log10() / decades).clamp(0.0, 1.0)
 }
 
 #[cfg(test)]
@@ -122,5 +149,19 @@ mod tests {
         assert_eq!(log_tone(5e-9, 5.0), 0.0);
         assert_eq!(log_tone(0.0, 5.0), 0.0);
         assert_eq!(log_tone(1.0, 0.0), 0.0);
+        assert_eq!(log_tone_over(0.5, 5.0, 0.5), 0.0);
+        assert!((log_tone_over(5.0 / 10f64.sqrt(), 5.0, 1.0) - 0.5).abs() < 1e-12);
+    }
+
+    #[test]
+    fn radiance_decades_follow_the_skys_range() {
+        // A clear sky with max/min = 4: 1.1 log10 4 = 0.6623 decades; the darkest pixel is grey
+        // 1 - 1/1.1.
+        let d = radiance_decades(10.0, 40.0);
+        assert!((d - 1.1 * 4f64.log10()).abs() < 1e-12, "{d}");
+        assert!((log_tone_over(10.0, 40.0, d) - (1.0 - 1.0 / 1.1)).abs() < 1e-12);
+        assert_eq!(radiance_decades(1.0, 1.0), MIN_RADIANCE_DECADES);
+        assert_eq!(radiance_decades(1e-9, 1.0), RADIANCE_DECADES);
+        assert_eq!(radiance_decades(0.0, 1.0), RADIANCE_DECADES);
     }
 }

@@ -47,6 +47,11 @@ impl SkyMap {
     pub fn max_s0(&self) -> f32 {
         self.s0.iter().copied().filter(|x| x.is_finite()).fold(0.0, f32::max)
     }
+
+    /// The smallest positive S0 over the sky (`f32::INFINITY` if no pixel is lit).
+    pub fn min_positive_s0(&self) -> f32 {
+        self.s0.iter().copied().filter(|x| x.is_finite() && *x > 0.0).fold(f32::INFINITY, f32::min)
+    }
 }
 
 /// Band-integrated Stokes of one direction, rotated from `basis_x` into the local-meridian basis of

@@ -3,7 +3,8 @@
 //! top = maximum of the scale, bottom = minimum; no text: the scale is stated in the EXR header,
 //! see [`preview_attributes`]).
 //!
-//! * radiance: [`log_tone`] grey over [`RADIANCE_DECADES`] decades below the sky's maximum S0;
+//! * radiance: [`log_tone_over`] grey over `D` decades below the sky's maximum S0, `D` from the
+//!   sky's own range ([`radiance_decades`], at most [`crate::colormap::RADIANCE_DECADES`]);
 //! * DoP: [`viridis`] over `[0, 1]`;
 //! * AoP: [`cyclic`] over `[-90, 90)` deg (the colour at -90 equals the colour at +90).
 
@@ -11,7 +12,7 @@ use image::ImageEncoder;
 use image::codecs::png::{CompressionType, FilterType, PngEncoder};
 use rayon::prelude::*;
 
-use crate::colormap::{RADIANCE_DECADES, cyclic, log_tone, viridis};
+use crate::colormap::{cyclic, log_tone_over, radiance_decades, viridis};
 use crate::error::RenderError;
 use crate::fisheye::Fisheye;
 use crate::map::SkyMap;
@@ -47,8 +48,14 @@ fn scale_colour(p: Preview, t: f64) -> [u8; 3] {
     }
 }
 
-/// Scale position of pixel `i` (`None` below the horizon).
-fn scale_of(p: Preview, map: &SkyMap, i: usize, s0_max: f64) -> Option<f64> {
+/// The radiance tone mapping of a map: `(S0_max, decades)`.
+fn tone_of(map: &SkyMap) -> (f64, f64) {
+    let max = map.max_s0() as f64;
+    (max, radiance_decades(map.min_positive_s0() as f64, max))
+}
+
+/// Scale position of pixel `i` (`None` below the horizon); `tone` from [`tone_of`].
+fn scale_of(p: Preview, map: &SkyMap, i: usize, tone: (f64, f64)) -> Option<f64> {
     let v = match p {
         Preview::Radiance => map.s0[i],
         Preview::Dop => map.dop[i],
@@ -58,7 +65,7 @@ fn scale_of(p: Preview, map: &SkyMap, i: usize, s0_max: f64) -> Option<f64> {
         return None;
     }
     Some(match p {
-        Preview::Radiance => log_tone(v as f64, s0_max),
+        Preview::Radiance => log_tone_over(v as f64, tone.0, tone.1),
         Preview::Dop => v as f64,
         Preview::Aop => (v as f64 + std::f64::consts::FRAC_PI_2) / std::f64::consts::PI,
     })
@@ -67,7 +74,7 @@ fn scale_of(p: Preview, map: &SkyMap, i: usize, s0_max: f64) -> Option<f64> {
 /// RGBA8 pixels of a preview (row-major, `4 * n * n` bytes).
 pub fn preview_rgba(map: &SkyMap, p: Preview) -> Vec<u8> {
     let n = map.size_px;
-    let s0_max = map.max_s0() as f64;
+    let tone = tone_of(map);
     let fisheye = Fisheye::new(n);
     let (bx, by, bw, bh) = colour_bar_rect(n);
     let mut rgba = vec![0u8; 4 * n * n];
@@ -75,7 +82,7 @@ pub fn preview_rgba(map: &SkyMap, p: Preview) -> Vec<u8> {
         for col in 0..n {
             let i = row * n + col;
             let px = &mut out[4 * col..4 * col + 4];
-            if let Some(t) = scale_of(p, map, i, s0_max) {
+            if let Some(t) = scale_of(p, map, i, tone) {
                 let c = scale_colour(p, t);
                 px.copy_from_slice(&[c[0], c[1], c[2], 255]);
             } else if col >= bx
@@ -109,13 +116,13 @@ pub fn encode_png(map: &SkyMap, p: Preview) -> Result<Vec<u8>, RenderError> {
 
 /// Header attributes describing the preview scales (so that the bars need no text).
 pub fn preview_attributes(map: &SkyMap) -> Vec<(String, String)> {
-    let m = map.max_s0();
+    let (m, d) = tone_of(map);
     vec![
         (
             "skypol_preview_radiance".into(),
             format!(
-                "radiance.png: grey = 1 + log10(S0 / S0_max) / {RADIANCE_DECADES}, clamped to [0, 1]; \
-white = S0_max = {m:e} W m^-2 sr^-1, black <= S0_max / 10^{RADIANCE_DECADES}; bar top-right: top = white"
+                "radiance.png: grey = 1 + log10(S0 / S0_max) / D, clamped to [0, 1], D = {d:.4} decades; \
+white = S0_max = {m:e} W m^-2 sr^-1, black <= S0_max / 10^D; bar top-right: top = white"
             ),
         ),
         ("skypol_preview_dop".into(), "dop.png: viridis, DoP 0 (bottom of bar) .. 1 (top)".into()),
@@ -169,7 +176,7 @@ mod tests {
                     let px = &rgba[4 * (row * n + col)..4 * (row * n + col) + 4];
                     let in_bar = col >= bx && col < bx + bw && row >= by && row < by + bh;
                     if f.view_of_pixel(col, row).is_some() {
-                        let t = scale_of(p, &m, row * n + col, m.max_s0() as f64).unwrap();
+                        let t = scale_of(p, &m, row * n + col, tone_of(&m)).unwrap();
                         assert_eq!(&px[..3], &scale_colour(p, t));
                         assert_eq!(px[3], 255);
                     } else if !in_bar {
