@@ -162,6 +162,7 @@ fn draw_rgb(plot: &LinePlot, width_px: u32, height_px: u32) -> Result<Vec<u8>, R
         let mut chart = ChartBuilder::on(&root)
             .caption(&plot.title, (FONT_FAMILY, font_px(20.0)))
             .margin((10.0 * scale).max(4.0) as u32)
+            .margin_right((30.0 * scale).max(12.0) as u32)
             .x_label_area_size((40.0 * scale).max(20.0) as u32)
             .y_label_area_size((60.0 * scale).max(30.0) as u32)
             .build_cartesian_2d(x_range.0..x_range.1, y_range.0..y_range.1)

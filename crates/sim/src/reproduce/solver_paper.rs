@@ -733,24 +733,30 @@ impl FigureWls {
             .with_f64("rms_wls_equal_noise_deg", self.wls_equal_deg.clone())
             .with_f64("rms_ls_noisy_unit3_deg", self.ls_noisy3_deg.clone())
             .with_f64("rms_wls_noisy_unit3_deg", self.wls_noisy3_deg.clone())
+            .with_f64("ratio_wls_ls_equal_noise", self.ratios().0)
+            .with_f64("ratio_wls_ls_noisy_unit3", self.ratios().1)
     }
 
-    /// The plot: four series.
+    /// RMS(WLS) / RMS(LS) per d: equal noise, and unit 3 noisier.
+    pub fn ratios(&self) -> (Vec<f64>, Vec<f64>) {
+        let r = |w: &[f64], l: &[f64]| w.iter().zip(l).map(|(w, l)| w / l).collect::<Vec<f64>>();
+        (r(&self.wls_equal_deg, &self.ls_equal_deg), r(&self.wls_noisy3_deg, &self.ls_noisy3_deg))
+    }
+
+    /// The plot: the RMS error of WLS relative to LS (below 1: WLS better), both cases, with LS
+    /// itself as the reference line at 1.
     pub fn plot(&self) -> LinePlot {
+        let (eq, n3) = self.ratios();
         let s = |v: &[f64]| self.d.iter().copied().zip(v.iter().copied()).collect::<Vec<_>>();
         let mut p = LinePlot::new(
-            "WLS vs LS: RMS angle error under white voltage noise",
+            "WLS vs LS under white voltage noise (below 1: WLS better)",
             "degree of polarization d",
-            "RMS angle error (deg)",
+            "RMS angle error of WLS / RMS of LS",
         )
-        .with_series("LS, 1 mV on all units", s(&self.ls_equal_deg))
-        .with_series("WLS, 1 mV on all units", s(&self.wls_equal_deg))
-        .with_series("LS, unit 3 at 5 mV", s(&self.ls_noisy3_deg))
-        .with_series("WLS, unit 3 at 5 mV", s(&self.wls_noisy3_deg));
-        p.y_range = Some((
-            0.0,
-            self.ls_noisy3_deg.iter().chain(&self.ls_equal_deg).fold(0.0f64, |a, &b| a.max(b)) * 1.1,
-        ));
+        .with_series("LS (reference)", s(&vec![1.0; self.d.len()]))
+        .with_series("WLS, 1 mV on all units", s(&eq))
+        .with_series("WLS, unit 3 at 5 mV (sigmas known)", s(&n3));
+        p.y_range = Some((0.0, 1.2));
         p
     }
 }
