@@ -19,8 +19,8 @@
 //!   seen from above, so for a level sensor phi grows by the same amount, docs/CONVENTIONS.md).
 //! * `flags`: bit set, names in the manifest (`skypol_sensor::Flags` and the simulator's).
 //!
-//! Floats are written in Rust's shortest round-trip form, so the file is exact and its bytes
-//! depend only on the scenario and the seed.
+//! Floats are written in Rust's shortest round-trip form (currents with an exponent, e.g.
+//! `1.83e-8`), so the file is exact and its bytes depend only on the scenario and the seed.
 
 use chrono::{DateTime, SecondsFormat, TimeDelta, Utc};
 use serde_json::{Value, json};
@@ -115,8 +115,9 @@ pub fn format_row(row: &SampleRow, t0: DateTime<Utc>, out: &mut String) {
     for c in &s.codes {
         let _ = write!(out, ",{c}");
     }
+    // Currents (~1e-8 A) in exponent form: shorter, still shortest round-trip.
     for [a, b] in &s.currents_a {
-        let _ = write!(out, ",{a},{b}");
+        let _ = write!(out, ",{a:e},{b:e}");
     }
     let [h, p, r] = row.hpr_rad;
     let (ip, ir) = row.imu_pitch_roll_rad;
