@@ -464,6 +464,26 @@ mod tests {
         assert!(t.basin.iter().all(|b| b.lm_converged + 5 >= b.gn_converged));
     }
 
+    /// Through the full sensor model the paper's Table 3 parameters are recovered within 4
+    /// standard errors (plus 0.05 deg / 0.3 mV for the model effects the calibration does not
+    /// describe: LOG104 scale error 0.15 %, dark current, finite extinction), and calibration
+    /// cuts the angle error relative to the turntable.
+    #[test]
+    fn table3_recovers_the_truth_through_the_sensor_model() {
+        let t = table3(1).unwrap();
+        for i in 0..3 {
+            for j in 0..2 {
+                let (r, w, se) = (t.angles_deg[i][j], t.truth_angles_deg[i][j], t.angles_se_deg[i][j]);
+                assert!((r - w).abs() < 4.0 * se + 0.05, "alpha_{}{}: {r} vs {w} (se {se})", i + 1, j + 1);
+            }
+            let (r, w, se) = (t.biases_mv[i], t.truth_biases_mv[i], t.biases_se_mv[i]);
+            assert!((r - w).abs() < 4.0 * se + 0.3, "b_{}: {r} vs {w} (se {se})", i + 1);
+        }
+        assert!((t.phi0_deg.0 - t.truth_phi0_deg).abs() < 4.0 * t.phi0_deg.1 + 0.05);
+        assert!(t.after_deg.0 < 0.3 * t.before_deg.0, "{:?} -> {:?}", t.before_deg, t.after_deg);
+        assert!(t.voltage_peak_dev_mv < 8.0 && t.voltage_rms_mv > 1.0);
+    }
+
     #[test]
     fn figure8_shows_the_lssvm_transfer_failure() {
         let f = figures78(3).unwrap();
