@@ -47,7 +47,7 @@
 use nalgebra::{DMatrix, DVector};
 
 use crate::error::CalibError;
-use crate::lsangle::{ideal_voltage, ls_angle_with_jacobian, wrap_axis_rad};
+use crate::lsangle::{ideal_voltage_trig, ls_angle_with_jacobian_trig, unit_trig, wrap_axis_rad};
 use crate::params::{CalibData, CalibParams};
 
 /// Largest degree of polarization used in the voltage indicator (eq. 2 is undefined at d >= 1,
@@ -192,7 +192,7 @@ struct Eval {
 fn evaluate(data: &CalibData, nominal_rad: &[[f64; 2]], p: &CalibParams) -> Result<Eval, usize> {
     let nu = data.n_units;
     let np = 3 * nu;
-    let alphas = p.true_angles_rad(nominal_rad);
+    let trig = unit_trig(&p.true_angles_rad(nominal_rad));
     let mut v = vec![0.0; nu];
     let mut ga = vec![[0.0; 2]; nu];
     let mut gv = vec![0.0; nu];
@@ -205,7 +205,7 @@ fn evaluate(data: &CalibData, nominal_rad: &[[f64; 2]], p: &CalibParams) -> Resu
         for i in 0..nu {
             v[i] = raw[i] - p.biases_v[i];
         }
-        let s = ls_angle_with_jacobian(&alphas, &v, &mut ga, &mut gv);
+        let s = ls_angle_with_jacobian_trig(&trig, &v, &mut ga, &mut gv);
         let phi_in = p.phi0_rad + data.rotations_rad[k];
         let z = wrap_axis_rad(s.phi_rad - phi_in);
         if !(z.is_finite() && s.det != 0.0) {
@@ -231,8 +231,9 @@ fn evaluate(data: &CalibData, nominal_rad: &[[f64; 2]], p: &CalibParams) -> Resu
         // eq. 32: predicted minus measured voltages at the known input angle. Far from the
         // solution the LS degree can exceed 1, where eq. 2 is undefined: clamp it.
         let d_model = s.d.min(MAX_MODEL_DEGREE);
+        let (s2, c2) = (2.0 * phi_in).sin_cos();
         for i in 0..nu {
-            let e = ideal_voltage(phi_in, d_model, alphas[i][0], alphas[i][1]) + p.biases_v[i] - raw[i];
+            let e = ideal_voltage_trig(c2, s2, d_model, &trig[i]) + p.biases_v[i] - raw[i];
             ssv += e * e;
         }
     }

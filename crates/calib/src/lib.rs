@@ -28,7 +28,10 @@ pub mod synth;
 
 pub use error::CalibError;
 pub use iterate::{CalibConfig, Calibration, IterationRecord, Method, StopReason, calibrate};
-pub use lsangle::{LsAngle, ls_angle, ls_angle_with_jacobian, paper_nominal_rad, wrap_axis_rad};
+pub use lsangle::{
+    LsAngle, UnitTrig, ls_angle, ls_angle_with_jacobian, ls_angle_with_jacobian_trig, paper_nominal_rad,
+    unit_trig, wrap_axis_rad,
+};
 pub use lssvm::{LsSvm, LsSvmConfig};
 pub use params::{CalibData, CalibParams};
 

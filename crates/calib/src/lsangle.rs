@@ -43,34 +43,59 @@ pub struct LsAngle {
     pub det: f64,
 }
 
-/// Rows of eq. 5 for unit `i`: `(a_i1, a_i2, y_i, R_i)`.
-#[inline]
-fn unit_row(alpha1_rad: f64, alpha2_rad: f64, v: f64) -> (f64, f64, f64, f64) {
-    let r = (2.0 * LN_10 * v).exp(); // 10^(2V)
-    let (s1, c1) = (2.0 * alpha1_rad).sin_cos();
-    let (s2, c2) = (2.0 * alpha2_rad).sin_cos();
-    (r * c2 - c1, r * s2 - s1, 1.0 - r, r)
+/// `cos 2alpha`, `sin 2alpha` of a unit's two polarizers: constant over the measurements of one
+/// parameter set, so computed once per iteration.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct UnitTrig {
+    /// `cos 2 alpha_i1`.
+    pub c1: f64,
+    /// `sin 2 alpha_i1`.
+    pub s1: f64,
+    /// `cos 2 alpha_i2`.
+    pub c2: f64,
+    /// `sin 2 alpha_i2`.
+    pub s2: f64,
 }
 
-/// The `G = (D1, D2, D3, B1, B2)` sums of eq. A.3.
+/// [`UnitTrig`] of every unit.
+pub fn unit_trig(alphas_rad: &[[f64; 2]]) -> Vec<UnitTrig> {
+    alphas_rad
+        .iter()
+        .map(|a| {
+            let (s1, c1) = (2.0 * a[0]).sin_cos();
+            let (s2, c2) = (2.0 * a[1]).sin_cos();
+            UnitTrig { c1, s1, c2, s2 }
+        })
+        .collect()
+}
+
+/// Rows of eq. 5 for one unit: `(a_i1, a_i2, y_i)` from `R_i = 10^(2 V_i)`.
 #[inline]
-fn g_sums(alphas_rad: &[[f64; 2]], voltages_v: &[f64]) -> [f64; 5] {
+fn unit_row(t: &UnitTrig, r: f64) -> (f64, f64, f64) {
+    (r * t.c2 - t.c1, r * t.s2 - t.s1, 1.0 - r)
+}
+
+/// `R_i = 10^(2 V_i)`.
+#[inline]
+fn ratio(v: f64) -> f64 {
+    (2.0 * LN_10 * v).exp()
+}
+
+/// LS angle (eq. 8-10) from installation angles (radians) and bias-corrected voltages (volts).
+/// `alphas_rad` and `voltages_v` must have the same length (at least 2 units).
+pub fn ls_angle(alphas_rad: &[[f64; 2]], voltages_v: &[f64]) -> LsAngle {
     let mut g = [0.0; 5];
     for (al, &v) in alphas_rad.iter().zip(voltages_v) {
-        let (a1, a2, y, _) = unit_row(al[0], al[1], v);
+        let (s1, c1) = (2.0 * al[0]).sin_cos();
+        let (s2, c2) = (2.0 * al[1]).sin_cos();
+        let (a1, a2, y) = unit_row(&UnitTrig { c1, s1, c2, s2 }, ratio(v));
         g[0] += a1 * a1;
         g[1] += a1 * a2;
         g[2] += a2 * a2;
         g[3] += a1 * y;
         g[4] += a2 * y;
     }
-    g
-}
-
-/// LS angle (eq. 8-10) from installation angles (radians) and bias-corrected voltages (volts).
-/// `alphas_rad` and `voltages_v` must have the same length (at least 2 units).
-pub fn ls_angle(alphas_rad: &[[f64; 2]], voltages_v: &[f64]) -> LsAngle {
-    let [d1, d2, d3, b1, b2] = g_sums(alphas_rad, voltages_v);
+    let [d1, d2, d3, b1, b2] = g;
     let t1 = d3 * b1 - d2 * b2;
     let t2 = d1 * b2 - d2 * b1;
     let t3 = d1 * d3 - d2 * d2;
@@ -86,9 +111,31 @@ pub fn ls_angle_with_jacobian(
     grad_alpha: &mut [[f64; 2]],
     grad_v: &mut [f64],
 ) -> LsAngle {
-    let n = alphas_rad.len();
+    ls_angle_with_jacobian_trig(&unit_trig(alphas_rad), voltages_v, grad_alpha, grad_v)
+}
+
+/// [`ls_angle_with_jacobian`] with the unit trigonometry precomputed ([`unit_trig`]).
+pub fn ls_angle_with_jacobian_trig(
+    trig: &[UnitTrig],
+    voltages_v: &[f64],
+    grad_alpha: &mut [[f64; 2]],
+    grad_v: &mut [f64],
+) -> LsAngle {
+    let n = trig.len();
     debug_assert!(voltages_v.len() == n && grad_alpha.len() == n && grad_v.len() == n);
-    let [d1, d2, d3, b1, b2] = g_sums(alphas_rad, voltages_v);
+    // A.3, keeping R_i in grad_v until the second pass overwrites it
+    let mut g = [0.0; 5];
+    for i in 0..n {
+        let r = ratio(voltages_v[i]);
+        grad_v[i] = r;
+        let (a1, a2, y) = unit_row(&trig[i], r);
+        g[0] += a1 * a1;
+        g[1] += a1 * a2;
+        g[2] += a2 * a2;
+        g[3] += a1 * y;
+        g[4] += a2 * y;
+    }
+    let [d1, d2, d3, b1, b2] = g;
     // A.4
     let t1 = d3 * b1 - d2 * b2;
     let t2 = d1 * b2 - d2 * b1;
@@ -101,26 +148,34 @@ pub fn ls_angle_with_jacobian(
     let jphi_t = [jphi_r[0] / t3, jphi_r[1] / t3, -(jphi_r[0] * t1 + jphi_r[1] * t2) / (t3 * t3)];
     // A.7: 3x5 -> 1x5 product g
     let jt_g = [[0.0, -b2, b1, d3, -d2], [b2, -b1, 0.0, -d2, d1], [d3, -2.0 * d2, d1, 0.0, 0.0]];
-    let mut g = [0.0; 5];
-    for (c, gc) in g.iter_mut().enumerate() {
+    let mut gr = [0.0; 5];
+    for (c, gc) in gr.iter_mut().enumerate() {
         *gc = jphi_t[0] * jt_g[0][c] + jphi_t[1] * jt_g[1][c] + jphi_t[2] * jt_g[2][c];
     }
     for i in 0..n {
-        let (al1, al2) = (alphas_rad[i][0], alphas_rad[i][1]);
-        let (a1, a2, y, r) = unit_row(al1, al2, voltages_v[i]);
+        let t = &trig[i];
+        let r = grad_v[i];
+        let (a1, a2, y) = unit_row(t, r);
         // A.9: d phi / d (a_i1, a_i2, y_i)
-        let dphi_a1 = g[0] * 2.0 * a1 + g[1] * a2 + g[3] * y;
-        let dphi_a2 = g[1] * a1 + g[2] * 2.0 * a2 + g[4] * y;
-        let dphi_y = g[3] * a1 + g[4] * a2;
+        let dphi_a1 = gr[0] * 2.0 * a1 + gr[1] * a2 + gr[3] * y;
+        let dphi_a2 = gr[1] * a1 + gr[2] * 2.0 * a2 + gr[4] * y;
+        let dphi_y = gr[3] * a1 + gr[4] * a2;
         // A.10-A.11: d (a_i1, a_i2, y_i) / d (alpha_i1, alpha_i2, V_i)
-        let (s1, c1) = (2.0 * al1).sin_cos();
-        let (s2, c2) = (2.0 * al2).sin_cos();
-        grad_alpha[i][0] = dphi_a1 * 2.0 * s1 + dphi_a2 * (-2.0 * c1);
-        grad_alpha[i][1] = dphi_a1 * (-2.0 * r * s2) + dphi_a2 * (2.0 * r * c2);
+        grad_alpha[i][0] = dphi_a1 * 2.0 * t.s1 + dphi_a2 * (-2.0 * t.c1);
+        grad_alpha[i][1] = dphi_a1 * (-2.0 * r * t.s2) + dphi_a2 * (2.0 * r * t.c2);
         let k = 2.0 * LN_10 * r;
-        grad_v[i] = dphi_a1 * k * c2 + dphi_a2 * k * s2 - dphi_y * k;
+        grad_v[i] = dphi_a1 * k * t.c2 + dphi_a2 * k * t.s2 - dphi_y * k;
     }
     LsAngle { phi_rad: 0.5 * r2.atan2(r1), d: rr.sqrt(), det: t3 }
+}
+
+/// [`ideal_voltage`] from `cos 2phi`, `sin 2phi` and the unit's [`UnitTrig`]
+/// (`cos(2phi - 2alpha) = cos 2phi cos 2alpha + sin 2phi sin 2alpha`).
+#[inline]
+pub fn ideal_voltage_trig(c2phi: f64, s2phi: f64, d: f64, t: &UnitTrig) -> f64 {
+    let num = 1.0 + d * (c2phi * t.c1 + s2phi * t.s1);
+    let den = 1.0 + d * (c2phi * t.c2 + s2phi * t.s2);
+    0.5 * (num / den).log10()
 }
 
 /// The ideal unit voltage of eq. 2 (volts), used for the voltage indicator (eq. 32) and in tests.
@@ -208,6 +263,20 @@ mod tests {
             let scale = analytic.iter().fold(0.0f64, |a, x| a.max(x.abs()));
             for (a, n) in analytic.iter().zip(&numeric) {
                 assert!((a - n).abs() <= 1e-7 * scale, "analytic {a} numeric {n} scale {scale}");
+            }
+        }
+    }
+
+    #[test]
+    fn trig_voltage_matches_direct_formula() {
+        let al = [[0.1, 1.7], [1.1, 2.5]];
+        let t = unit_trig(&al);
+        for k in 0..20 {
+            let phi = k as f64 * 0.17 - 1.3;
+            let (s2, c2) = (2.0 * phi).sin_cos();
+            for (a, ti) in al.iter().zip(&t) {
+                let want = ideal_voltage(phi, 0.6, a[0], a[1]);
+                assert!((ideal_voltage_trig(c2, s2, 0.6, ti) - want).abs() < 1e-14);
             }
         }
     }
