@@ -9,6 +9,8 @@
 //! installation_errors_deg = [[0, 0], [1, -1], [0.5, 0]]        # eps_ij; eps_11 = 0 always
 //! biases_mv = [5, -5, 5]              # voltage bias b_i (each LOG104's output offset)
 //! gains = [[1, 1], [1.01, 1], [1, 0.99]]                       # photodiode gain factors K_ij
+//! boresight_tilts_deg = [[0, 0], [5, 90], [5, 210]]  # per unit: tilt from body z, toward the
+//!                                     # body angle given (from x toward y); default all [0, 0]
 //! fov_half_angle_deg = 10             # field-of-view (cut-off) half-angle
 //! aperture = "collimator"             # "hard" | "collimator"
 //! quadrature_rays = 64                # rays per field of view
@@ -64,6 +66,8 @@ pub struct SensorConfig {
     #[serde(skip_serializing_if = "Option::is_none")]
     pub gains: Option<Vec<[f64; 2]>>,
     #[serde(skip_serializing_if = "Option::is_none")]
+    pub boresight_tilts_deg: Option<Vec<[f64; 2]>>,
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub fov_half_angle_deg: Option<f64>,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub aperture: Option<String>,
@@ -110,6 +114,7 @@ impl Default for SensorConfig {
             installation_errors_deg: None,
             biases_mv: None,
             gains: None,
+            boresight_tilts_deg: None,
             fov_half_angle_deg: None,
             aperture: None,
             quadrature_rays: None,
@@ -284,6 +289,29 @@ impl SensorConfig {
                     }
                 }
                 p.units[i].gain = *pair;
+            }
+        }
+        if let Some(b) = &self.boresight_tilts_deg {
+            per_unit_len("boresight_tilts_deg", b.len(), fmt_pairs(b))?;
+            for (i, [tilt, toward]) in b.iter().enumerate() {
+                if !(tilt.is_finite() && (0.0..=60.0).contains(tilt)) {
+                    return Err(InputError::new(
+                        source,
+                        format!("sensor.boresight_tilts_deg[{i}][0]"),
+                        tilt,
+                        "the tilt from body z must be in [0, 60] deg",
+                    ));
+                }
+                if !(toward.is_finite() && toward.abs() <= 360.0) {
+                    return Err(InputError::new(
+                        source,
+                        format!("sensor.boresight_tilts_deg[{i}][1]"),
+                        toward,
+                        "the direction of the tilt must be a finite body angle in [-360, 360] deg",
+                    ));
+                }
+                let (t, a) = (tilt.to_radians(), toward.to_radians());
+                p.units[i].boresight_body = glam::DVec3::new(t.sin() * a.cos(), t.sin() * a.sin(), t.cos());
             }
         }
         check_opt(
@@ -508,6 +536,13 @@ mod tests {
         assert_eq!(p.photodiode.dark_current_a, 2e-12);
         assert_eq!(p.units[1].log104.output_noise_v, 0.5e-3);
         assert_eq!(p.adc.noise_override_v, Some(3e-6));
+        let p = parse("boresight_tilts_deg = [[0, 0], [10, 90], [0, 0]]").build_params("f").unwrap();
+        let b = p.units[1].boresight_body;
+        let t = 10f64.to_radians();
+        assert!((b - glam::DVec3::new(0.0, t.sin(), t.cos())).length() < 1e-15);
+        // The tilted unit's polarizer axes stay perpendicular to its boresight.
+        assert!(p.units[1].axis_body(0).dot(b).abs() < 1e-15);
+        assert_eq!(p.units[0].boresight_body, glam::DVec3::Z);
     }
 
     #[test]
@@ -542,6 +577,11 @@ mod tests {
             ),
             ("gains = [[1, 1], [0, 1], [1, 1]]", "sensor.gains[1][0]", "(0, 100]"),
             ("aperture = \"round\"", "sensor.aperture", "collimator"),
+            (
+                "boresight_tilts_deg = [[0, 0], [70, 0], [0, 0]]",
+                "sensor.boresight_tilts_deg[1][0]",
+                "[0, 60]",
+            ),
         ] {
             let e = parse(text).validate("s.toml").unwrap_err();
             assert_eq!((e.source.as_str(), e.key.as_str()), ("s.toml", key), "{text}: {e}");
