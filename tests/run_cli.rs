@@ -75,6 +75,17 @@ fn default_run_writes_complete_outputs() {
     for m in methods {
         assert!(m["heading_err_deg"]["n"].as_u64().unwrap() > 0, "{m}");
     }
+    // The default scenario calibrates under the LCD first: its sensor carries the paper's Table 3
+    // installation errors (up to 2.6 deg), so the calibrated LS heading must be far better.
+    assert!(out.join("calib.json").is_file() && out.join("navigation_calibrated.csv").is_file());
+    let rms = |calibrated: bool| {
+        methods
+            .iter()
+            .find(|m| m["method"] == "ls" && m["calibrated"] == calibrated)
+            .map(|m| m["heading_err_deg"]["rms"].as_f64().unwrap())
+            .unwrap()
+    };
+    assert!(rms(true) < 0.5 * rms(false), "calibrated {} vs nominal {}", rms(true), rms(false));
     // The samples file has one row per sample plus the header.
     let n = summary["n_samples"].as_u64().unwrap() as usize;
     let csv = String::from_utf8(files[Path::new("samples.csv")].clone()).unwrap();

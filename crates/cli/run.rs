@@ -137,11 +137,11 @@ fn one_screen_summary(s: &skypol_sim::report::RunSummary, out: &std::path::Path,
     if !s.calibration.is_empty() {
         t.push_str(&format!("calibration: {}\n", s.calibration));
     }
-    t.push_str("method      heading err deg: rms    p95    max  | phi err deg: rms    max  | flagged\n");
+    t.push_str("method           heading err deg: rms    p95    max | phi err deg: rms    max | flagged\n");
     for m in &s.methods {
         let (h, p) = (&m.heading_err_deg, &m.phi_err_deg);
         t.push_str(&format!(
-            "{:<10} {:>21.3} {:>6.3} {:>6.3} | {:>16.3} {:>6.3} | {}\n",
+            "{:<16} {:>15.3} {:>6.3} {:>6.3} | {:>16.3} {:>6.3} | {}\n",
             format!("{}{}", m.method, if m.calibrated { " (cal)" } else { "" }),
             h.rms,
             h.p95_abs,

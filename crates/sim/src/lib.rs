@@ -8,6 +8,7 @@
 #![deny(missing_docs)]
 
 pub mod calibfile;
+pub mod calibration_phase;
 pub mod dataset;
 pub mod error;
 pub mod heading;

@@ -2,7 +2,7 @@
 //!
 //! ```text
 //! scenario --validate--> sky (+ clouds), sensor, motion, sampling
-//!   [calibration phase: turntable under the lab source -> calib.json]
+//!   [calibration phase: turntable under the lab source -> calib.json; crate::calibration_phase]
 //!   navigation phase: simulate (parallel, per-sample seeds) --stream--> samples.csv
 //!                     --in order--> solve (every method) -> heading -> navigation.csv
 //!   -> summary.json, report.md, PNG plots
@@ -23,6 +23,7 @@ use std::path::{Path, PathBuf};
 use glam::DVec3;
 use skypol_solver::{Method, PolOpUnit};
 
+use crate::calibration_phase::CalibOutcome;
 use crate::dataset::{self, flag_names, format_row, header_line};
 use crate::error::InputError;
 use crate::io::{AtomicFile, OutDirError, OutDirPolicy, prepare_out_dir, write_atomic};
@@ -121,6 +122,9 @@ pub fn prepare(scenario: &Scenario, source: &str, seed: Option<u64>) -> Result<P
         Some(c) => c.wrap(light, sun.clone(), source)?,
         None => light,
     };
+    if let Some(c) = &scenario.calibration {
+        crate::calibration_phase::plan(c, source)?;
+    }
     let t0_utc = crate::scenario::site::parse_utc(source, "site.start_utc", &scenario.site.start_utc)?;
     Ok(Prepared { light, sun, sensor, motion, sampling, t0_unix_s, t0_utc })
 }
@@ -158,6 +162,54 @@ pub fn run_scenario(
         methods: methods.clone(),
         initial_prior_rad: Some(prep.motion.nominal_hpr_rad(0.0)[0]),
     };
+    let calib = match &scenario.calibration {
+        Some(c) => {
+            opts.progress.start("calibrate (turntable)", 1);
+            let out = crate::calibration_phase::run_calibration(
+                c,
+                source,
+                &prep.sensor,
+                prep.light.as_ref(),
+                prep.t0_unix_s,
+                prep.sampling.seed,
+            )?;
+            opts.progress.finish();
+            Some(out)
+        }
+        None => None,
+    };
+    let mut calibration_line = String::new();
+    let mut files = Vec::new();
+    let mut cal_navigator = None;
+    match &calib {
+        Some(CalibOutcome::Converged(file)) => {
+            let path = out_dir.join("calib.json");
+            file.save(&path).map_err(write_err(&path))?;
+            files.push("calib.json".to_string());
+            let stop = file.stop_reason.clone().unwrap_or_default();
+            let n_iter = file.indicator_history.len();
+            let max_eps = file
+                .installation_errors_deg
+                .iter()
+                .flatten()
+                .flat_map(|a| a.iter())
+                .fold(0.0f64, |m, x| m.max(x.abs()));
+            calibration_line = format!(
+                "converged ({stop}) after {n_iter} iterations; largest installation error found {max_eps:.3} deg; \
+                 biases {} mV (calib.json)",
+                file.biases_v.iter().map(|b| format!("{:.2}", b * 1e3)).collect::<Vec<_>>().join(", ")
+            );
+            cal_navigator = Some(Navigator::new(NavConfig {
+                units: file.solver_units(),
+                biases_v: file.biases_v.clone(),
+                ..nav_cfg.clone()
+            }));
+        }
+        Some(CalibOutcome::Failed(why)) => {
+            calibration_line = format!("did not converge: {why}; navigation uses the nominal angles only");
+        }
+        None => {}
+    }
     let mut navigator = Navigator::new(nav_cfg);
     let input = SimInput {
         sensor: &prep.sensor,
@@ -173,6 +225,7 @@ pub fn run_scenario(
     let mut samples = AtomicFile::create(&samples_path).map_err(write_err(&samples_path))?;
     samples.write_all(header_line(n_units).as_bytes()).map_err(write_err(&samples_path))?;
     let mut nav_rows: Vec<Vec<NavRow>> = vec![Vec::new(); methods.len()];
+    let mut cal_rows: Vec<Vec<NavRow>> = vec![Vec::new(); methods.len()];
     let mut zenith_dop: Vec<(f64, f64)> = Vec::new();
     let names = flag_names();
     let mut flag_counts = vec![0usize; names.len()];
@@ -208,6 +261,11 @@ pub fn run_scenario(
                 for (rows, r) in nav_rows.iter_mut().zip(navigator.push(obs)) {
                     rows.push(r);
                 }
+                if let Some(nav) = cal_navigator.as_mut() {
+                    for (rows, r) in cal_rows.iter_mut().zip(nav.push(obs)) {
+                        rows.push(r);
+                    }
+                }
                 if (*index as usize).is_multiple_of(stride) {
                     zenith_dop.push((obs.t_s, *d_true));
                 }
@@ -233,8 +291,23 @@ pub fn run_scenario(
         .map_err(|e| RunError::Write { path: nav_path.clone(), message: e.to_string() })?;
     write_atomic(&nav_path, &nav_bytes).map_err(write_err(&nav_path))?;
 
-    let mut files = vec!["samples.csv".to_string(), "manifest.json".into(), "navigation.csv".into()];
-    files.extend(write_plots(out_dir, &methods, &nav_rows, &zenith_dop, stride)?);
+    files.extend(["samples.csv".to_string(), "manifest.json".into(), "navigation.csv".into()]);
+    let calibrated = cal_navigator.is_some();
+    if calibrated {
+        let path = out_dir.join("navigation_calibrated.csv");
+        let bytes = report::navigation_csv(&methods, &cal_rows)
+            .map_err(|e| RunError::Write { path: path.clone(), message: e.to_string() })?;
+        write_atomic(&path, &bytes).map_err(write_err(&path))?;
+        files.push("navigation_calibrated.csv".into());
+    }
+    files.extend(write_plots(
+        out_dir,
+        &methods,
+        &nav_rows,
+        if calibrated { Some(&cal_rows) } else { None },
+        &zenith_dop,
+        stride,
+    )?);
     files.extend(write_snapshots(out_dir, &prep)?);
     files.push("summary.json".into());
     files.push("report.md".into());
@@ -244,14 +317,25 @@ pub fn run_scenario(
         scenario_source: source.to_string(),
         seed: prep.sampling.seed,
         n_samples: n as usize,
-        methods: methods.iter().zip(&nav_rows).map(|(m, r)| MethodSummary::of(*m, false, r)).collect(),
+        methods: methods
+            .iter()
+            .zip(&nav_rows)
+            .map(|(m, r)| MethodSummary::of(*m, false, r))
+            .chain(
+                methods
+                    .iter()
+                    .zip(&cal_rows)
+                    .filter(|_| calibrated)
+                    .map(|(m, r)| MethodSummary::of(*m, true, r)),
+            )
+            .collect(),
         sample_flags: names
             .iter()
             .zip(&flag_counts)
             .filter(|(_, c)| **c > 0)
             .map(|((_, name), c)| (name.to_string(), *c))
             .collect(),
-        calibration: String::new(),
+        calibration: calibration_line,
         files,
     };
     let json_path = out_dir.join("summary.json");
@@ -293,11 +377,14 @@ fn write_plots(
     out_dir: &Path,
     methods: &[Method],
     rows: &[Vec<NavRow>],
+    cal_rows: Option<&[Vec<NavRow>]>,
     zenith_dop: &[(f64, f64)],
     stride: usize,
 ) -> Result<Vec<String>, RunError> {
     use skypol_render::plot::{LinePlot, render_png};
-    let series = |f: &dyn Fn(&NavRow) -> Option<f64>| -> Vec<(String, Vec<(f64, f64)>)> {
+    let series_of = |rows: &[Vec<NavRow>],
+                     f: &dyn Fn(&NavRow) -> Option<f64>|
+     -> Vec<(String, Vec<(f64, f64)>)> {
         methods
             .iter()
             .zip(rows)
@@ -312,12 +399,12 @@ fn write_plots(
         (
             "heading_error.png",
             LinePlot::new("Heading error vs time", "time (s)", "heading error (deg)"),
-            series(&|r| r.heading_err_rad),
+            series_of(rows, &|r| r.heading_err_rad),
         ),
         (
             "phi_error.png",
             LinePlot::new("Angle-of-polarization error vs time", "time (s)", "phi error (deg)"),
-            series(&|r| r.phi_err_rad),
+            series_of(rows, &|r| r.phi_err_rad),
         ),
         (
             "zenith_dop.png",
@@ -325,6 +412,13 @@ fn write_plots(
             vec![("DoP".to_string(), zenith_dop.to_vec())],
         ),
     ];
+    if let Some(cal) = cal_rows {
+        plots.push((
+            "heading_error_calibrated.png",
+            LinePlot::new("Heading error vs time, after calibration", "time (s)", "heading error (deg)"),
+            series_of(cal, &|r| r.heading_err_rad),
+        ));
+    }
     let mut names = Vec::new();
     for (name, plot, series) in plots.drain(..) {
         let mut plot = plot;
