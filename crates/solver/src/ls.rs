@@ -1,10 +1,11 @@
 //! Least squares over all N units (paper eq. 4-10) and the weighted variant (beyond the paper).
 //!
 //! LS: stack the rows of eq. (4) (see `geometry.rs` for their derivation) into `A r = Y` (eq. 6-7)
-//! and solve `r = (A^T A)^-1 A^T Y` (eq. 8) with the closed form of the 2 x 2 normal equations;
-//! `phi = atan2(r_2, r_1) / 2` (eq. 9), `d = |r|` (eq. 10). The normal equations square the
-//! condition number of A; for the well-spread units of a POL-OP sensor cond(A) is 1.5-5, so this
-//! costs nothing measurable, and every solution carries cond(A) and is flagged above
+//! and solve `r = (A^T A)^-1 A^T Y` (eq. 8) with the closed-form 2 x 2 normal equations, switching
+//! to a closed-form QR factorisation of A when cond(A) > 100 (the same solution without squaring
+//! cond(A), see `ls_core`); `phi = atan2(r_2, r_1) / 2` (eq. 9),
+//! `d = |r|` (eq. 10). For well-spread units cond(A) is 1.5-5, but near a unit's extreme at high d
+//! it reaches 10^4 and more; every solution carries cond(A) and is flagged above
 //! [`crate::COND_LIMIT`].
 //!
 //! WLS (derivation): the voltages carry the noise (sigma_i per unit), not the rows. The row
@@ -71,6 +72,13 @@ pub(crate) fn rms_voltage_residual(trig: &[Trig], ratios: &[f64], r1: f64, r2: f
 
 /// The (weighted) LS core: rows from precomputed trig and ratios `R_i = 10^(2 V_i)`, optional
 /// row weights.
+///
+/// First the closed-form 2 x 2 normal equations (one pass, the fast path). Their error grows as
+/// cond(A)^2 x machine epsilon; near a unit's extreme at high d one row of A grows as `R_i` (10^4
+/// and more) and cond(A) reaches 10^4-10^5 (1e-8 rad errors in the error-free limit at d = 1).
+/// So above [`QR_COND`] the system is re-solved by a closed-form QR factorisation (modified
+/// Gram-Schmidt on the augmented matrix `[A | Y]`, Bjorck 1967), whose error is cond(A) x epsilon.
+/// No allocation either way.
 #[inline(always)]
 pub(crate) fn ls_core(trig: &[Trig], ratios: &[f64], weights: Option<&[f64]>) -> Solution {
     let (mut s11, mut s12, mut s22, mut b1, mut b2) = (0.0, 0.0, 0.0, 0.0, 0.0);
@@ -88,10 +96,23 @@ pub(crate) fn ls_core(trig: &[Trig], ratios: &[f64], weights: Option<&[f64]>) ->
         b2 += wa2 * y;
     }
     let det = s11 * s22 - s12 * s12;
+    let condition = cond_from_normal(s11, s12, s22);
+    if condition.is_nan() || condition > QR_COND {
+        return ls_core_qr(trig, ratios, weights);
+    }
     let r1 = (s22 * b1 - s12 * b2) / det;
     let r2 = (s11 * b2 - s12 * b1) / det;
-    let condition = cond_from_normal(s11, s12, s22);
-    if !(det > 0.0 && r1.is_finite() && r2.is_finite()) {
+    finish_core(trig, ratios, r1, r2, condition)
+}
+
+/// Condition number of A above which [`ls_core`] re-solves by QR (normal-equation error
+/// ~ cond^2 eps = 2e-12 here).
+pub(crate) const QR_COND: f64 = 100.0;
+
+/// The solution from `r`, with residual and flags (or SINGULAR when `r` is not finite).
+#[inline(always)]
+fn finish_core(trig: &[Trig], ratios: &[f64], r1: f64, r2: f64, condition: f64) -> Solution {
+    if !(r1.is_finite() && r2.is_finite() && condition.is_finite()) {
         let mut s = Solution::invalid(SolveFlags::SINGULAR);
         s.condition = condition;
         return s;
@@ -104,6 +125,68 @@ pub(crate) fn ls_core(trig: &[Trig], ratios: &[f64], weights: Option<&[f64]>) ->
         condition,
         flags: degree_flags(d, condition),
     }
+}
+
+/// [`ls_core`] by QR (modified Gram-Schmidt on `[A | Y]`): three passes over the rows.
+#[inline(never)]
+pub(crate) fn ls_core_qr(trig: &[Trig], ratios: &[f64], weights: Option<&[f64]>) -> Solution {
+    // Row k scaled by sqrt(w_k) (WLS minimises sum w_k g_k^2).
+    let row = |k: usize, t: &Trig, q: f64| -> (f64, f64, f64) {
+        let (a1, a2, y) = t.row(q);
+        match weights {
+            Some(w) => {
+                let s = w[k].sqrt();
+                (s * a1, s * a2, s * y)
+            }
+            None => (a1, a2, y),
+        }
+    };
+    // Pass 1: r11 = |a_1|.
+    let mut s11 = 0.0;
+    for (k, (t, &q)) in trig.iter().zip(ratios).enumerate() {
+        let (a1, _, _) = row(k, t, q);
+        s11 += a1 * a1;
+    }
+    let r11 = s11.sqrt();
+    // Pass 2: r12 = q_1 . a_2, c1 = q_1 . y.
+    let (mut r12, mut c1) = (0.0, 0.0);
+    for (k, (t, &q)) in trig.iter().zip(ratios).enumerate() {
+        let (a1, a2, y) = row(k, t, q);
+        let q1 = a1 / r11;
+        r12 += q1 * a2;
+        c1 += q1 * y;
+    }
+    // Pass 3: the a_2 and y components orthogonal to q_1.
+    let (mut s22, mut sby) = (0.0, 0.0);
+    for (k, (t, &q)) in trig.iter().zip(ratios).enumerate() {
+        let (a1, a2, y) = row(k, t, q);
+        let q1 = a1 / r11;
+        let b = a2 - r12 * q1;
+        s22 += b * b;
+        sby += b * (y - c1 * q1);
+    }
+    let r22 = s22.sqrt();
+    let r2 = sby / s22;
+    let r1 = (c1 - r12 * r2) / r11;
+    let condition = cond_upper(r11, r12, r22);
+    if !(r11 > 0.0 && r22 > 0.0) {
+        let mut s = Solution::invalid(SolveFlags::SINGULAR);
+        s.condition = condition;
+        return s;
+    }
+    finish_core(trig, ratios, r1, r2, condition)
+}
+
+/// 2-norm condition number of the upper-triangular `[[r11, r12], [0, r22]]` (= cond(A)):
+/// `sigma_max^2 / |det|` with `sigma_max^2` the larger eigenvalue of `R^T R`, no cancellation.
+#[inline(always)]
+fn cond_upper(r11: f64, r12: f64, r22: f64) -> f64 {
+    let (s11, s12, s22) = (r11 * r11, r11 * r12, r12 * r12 + r22 * r22);
+    let m = 0.5 * (s11 + s22);
+    let h = 0.5 * (s11 - s22);
+    let lmax = m + h.hypot(s12);
+    let det = (r11 * r22).abs();
+    if det > 0.0 { lmax / det } else { f64::INFINITY }
 }
 
 /// `R = 10^(2V)`.

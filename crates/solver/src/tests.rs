@@ -267,3 +267,127 @@ fn method_names_round_trip() {
     }
     assert!("foo".parse::<Method>().is_err());
 }
+
+mod properties {
+    //! Property tests: the ideal limit and rotation covariance for arbitrary inputs.
+    use super::*;
+    use proptest::prelude::*;
+
+    fn arbitrary_units(n: usize) -> impl Strategy<Value = Vec<PolOpUnit>> {
+        // alpha_i1 spread around the nominal layout with +-20 deg jitter; partners 60..120 deg away.
+        prop::collection::vec((-20.0f64..20.0, 60.0f64..120.0), n).prop_map(move |v| {
+            v.iter()
+                .enumerate()
+                .map(|(i, (j, sep))| {
+                    let a1 = (i as f64 * 180.0 / n as f64 + j).to_radians();
+                    PolOpUnit { alpha1_rad: a1, alpha2_rad: a1 + sep.to_radians() }
+                })
+                .collect()
+        })
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig { cases: 512, ..ProptestConfig::default() })]
+
+        /// LS in the ideal limit recovers phi and d exactly for any phi and d in (0, 1].
+        #[test]
+        fn ls_ideal_limit_exact(phi in 0.0f64..PI, d in 1e-6f64..=1.0) {
+            let units = paper_units();
+            let v = model_voltages(phi, d, &units);
+            // At d = 1 a unit whose denominator polarizer is crossed with the light reads +inf; the
+            // model itself is singular there (no light on that photodiode), so skip it.
+            prop_assume!(v.iter().all(|x| x.is_finite() && x.abs() < 6.0));
+            let s = solve_ls(&v, &units).unwrap();
+            prop_assert!(wrap_err_rad(s.phi_rad, phi).abs() < 1e-9, "phi {} d {} -> {:?}", phi, d, s);
+            prop_assert!((s.d - d).abs() < 1e-9, "phi {} d {} -> {:?}", phi, d, s);
+            prop_assert!((0.0..PI).contains(&s.phi_rad));
+        }
+
+        /// The same for arbitrary (non-paper) installation angles and 3..8 units, every method.
+        #[test]
+        fn all_methods_ideal_limit_arbitrary_units(
+            units in (3usize..=8).prop_flat_map(arbitrary_units),
+            phi in 0.0f64..PI,
+            d in 0.01f64..0.95,
+        ) {
+            let v = model_voltages(phi, d, &units);
+            for method in Method::ALL {
+                let s = solve(method, &v, &units).unwrap();
+                // The pairwise methods' conditioning depends on the pair; exact to 1e-9 all the same.
+                prop_assert!(wrap_err_rad(s.phi_rad, phi).abs() < 1e-9, "{} phi {} d {}: {:?}", method, phi, d, s);
+                prop_assert!((s.d - d).abs() < 1e-9, "{} phi {} d {}: {:?}", method, phi, d, s);
+            }
+        }
+
+        /// Rotating every installation angle by delta shifts the solved phi by delta (mod 180 deg)
+        /// and leaves d, the residual and the condition number unchanged, for arbitrary (noisy,
+        /// biased) voltages and every method.
+        #[test]
+        fn rotation_covariance(
+            v in prop::collection::vec(-0.4f64..0.4, 3),
+            delta in -PI..PI,
+        ) {
+            let units = paper_units();
+            let rotated: Vec<PolOpUnit> = units
+                .iter()
+                .map(|u| PolOpUnit { alpha1_rad: u.alpha1_rad + delta, alpha2_rad: u.alpha2_rad + delta })
+                .collect();
+            for method in Method::ALL {
+                let a = solve(method, &v, &units).unwrap();
+                let b = solve(method, &v, &rotated).unwrap();
+                prop_assume!(a.flags.is_good() && b.flags.is_good());
+                let shift = wrap_err_rad(b.phi_rad, a.phi_rad + delta);
+                prop_assert!(shift.abs() < 1e-9, "{}: {:?} vs {:?} (delta {})", method, a, b, delta);
+                prop_assert!((a.d - b.d).abs() < 1e-9 * a.d.max(1.0));
+                prop_assert!((a.residual - b.residual).abs() < 1e-9);
+                prop_assert!((a.condition - b.condition).abs() < 1e-6 * a.condition);
+            }
+        }
+    }
+}
+
+#[test]
+fn ideal_limit_at_full_polarization() {
+    // d = 1: every method still exact away from phi = alpha_i1 (where a photodiode gets no light
+    // and the model voltage is infinite).
+    let units = paper_units();
+    for k in 0..26 {
+        let phi = (1.3 + 7.0 * k as f64).to_radians();
+        let v = model_voltages(phi, 1.0, &units);
+        for method in Method::ALL {
+            let s = solve(method, &v, &units).unwrap();
+            assert!(wrap_err_rad(s.phi_rad, phi).abs() < 1e-9, "{method} phi {phi}: {s:?}");
+            assert!((s.d - 1.0).abs() < 1e-9, "{method} phi {phi}: {s:?}");
+        }
+    }
+}
+
+#[test]
+fn qr_path_agrees_with_normal_equations_and_is_taken_when_ill_conditioned() {
+    use crate::geometry::Trig;
+    use crate::ls::{QR_COND, ls_core, ls_core_qr, ratio};
+    let units = evenly_spaced_units(4);
+    let trig: Vec<Trig> = units.iter().map(Trig::of).collect();
+    for k in 0..50 {
+        let phi = k as f64 * 0.0628;
+        let mut v = model_voltages(phi, 0.6, &units);
+        for (i, x) in v.iter_mut().enumerate() {
+            *x += 0.002 * ((k * 4 + i) as f64 * 0.77).sin();
+        }
+        let q: Vec<f64> = v.iter().map(|&x| ratio(x)).collect();
+        let (a, b) = (ls_core(&trig, &q, None), ls_core_qr(&trig, &q, None));
+        assert!(a.condition < QR_COND, "well conditioned: fast path");
+        assert!((a.phi_rad - b.phi_rad).abs() < 1e-12 && (a.d - b.d).abs() < 1e-12, "{a:?} {b:?}");
+        assert!((a.condition - b.condition).abs() < 1e-9 * a.condition);
+        let w = [1.0, 2.0, 0.5, 3.0];
+        let (a, b) = (ls_core(&trig, &q, Some(&w)), ls_core_qr(&trig, &q, Some(&w)));
+        assert!((a.phi_rad - b.phi_rad).abs() < 1e-12 && (a.d - b.d).abs() < 1e-12, "{a:?} {b:?}");
+    }
+    // 0.05 deg from unit 1's extreme at d = 1 - 1e-9: cond(A) ~ 1e5; exact to 1e-9 only via QR.
+    let units = paper_units();
+    let phi = 0.05f64.to_radians();
+    let v = model_voltages(phi, 1.0 - 1e-9, &units);
+    let s = solve_ls(&v, &units).unwrap();
+    assert!(s.condition > QR_COND, "{s:?}");
+    assert!(wrap_err_rad(s.phi_rad, phi).abs() < 1e-9, "{s:?}");
+}
