@@ -211,13 +211,19 @@ impl Motion {
     }
 }
 
+/// The angle `h + 2 pi k` closest to `near`.
+fn unwrap_near(h: f64, near: f64) -> f64 {
+    near + (h - near + PI).rem_euclid(TAU) - PI
+}
+
 /// How a trajectory gives the attitude.
 #[derive(Clone, Debug, PartialEq)]
 enum TrajAttitude {
     /// Heading (unwrapped), pitch, roll, rad.
     Hpr(Vec<[f64; 3]>),
-    /// Unit quaternions body -> world (sign-aligned with their predecessor).
-    Quat(Vec<DQuat>),
+    /// Unit quaternions body -> world (sign-aligned with their predecessor), with each node's
+    /// unwrapped heading (rad) so that interpolated headings are unwrapped too.
+    Quat(Vec<DQuat>, Vec<f64>),
 }
 
 /// An attitude time series from a CSV file: `t_s` and either `heading_deg, pitch_deg, roll_deg`
@@ -330,7 +336,7 @@ impl Trajectory {
                 }
                 // Unwrap the heading: steps between rows are taken as the shorter way round.
                 let h = match hpr.last() {
-                    Some(prev) => prev[0] + (h - prev[0] + PI).rem_euclid(TAU) - PI,
+                    Some(prev) => unwrap_near(h, prev[0]),
                     None => h,
                 };
                 hpr.push([h, p.to_radians(), r.to_radians()]);
@@ -339,7 +345,19 @@ impl Trajectory {
         if t_s.is_empty() {
             return Err(InputError::new(name, "(rows)", 0, "a trajectory needs at least one row"));
         }
-        let att = if use_quat { TrajAttitude::Quat(quat) } else { TrajAttitude::Hpr(hpr) };
+        let att = if use_quat {
+            let mut headings: Vec<f64> = Vec::with_capacity(quat.len());
+            for q in &quat {
+                let h = heading_pitch_roll_of(*q).0;
+                headings.push(match headings.last() {
+                    Some(prev) => unwrap_near(h, *prev),
+                    None => h,
+                });
+            }
+            TrajAttitude::Quat(quat, headings)
+        } else {
+            TrajAttitude::Hpr(hpr)
+        };
         Ok(Self { path: name.to_string(), t_s, att })
     }
 
@@ -360,10 +378,11 @@ impl Trajectory {
                 let (a, b) = (v[i0], v[i1]);
                 [a[0] + f * (b[0] - a[0]), a[1] + f * (b[1] - a[1]), a[2] + f * (b[2] - a[2])]
             }
-            TrajAttitude::Quat(v) => {
+            TrajAttitude::Quat(v, headings) => {
                 let q = v[i0].slerp(v[i1], f);
                 let (h, p, r) = heading_pitch_roll_of(q);
-                [h, p, r]
+                let near = headings[i0] + f * (headings[i1] - headings[i0]);
+                [unwrap_near(h, near), p, r]
             }
         }
     }
@@ -460,6 +479,18 @@ mod tests {
         let tq = Trajectory::parse(&text, "q.csv").unwrap();
         let hpr = tq.hpr_at(1.0);
         assert!((hpr[0] - 0.4).abs() < 1e-3 && (hpr[1] - 0.1).abs() < 1e-3, "{hpr:?}");
+        // Quaternion headings are unwrapped across north: 350 -> 370 deg, not 350 -> 10.
+        let (qa, qb) = (
+            from_heading_pitch_roll(350f64.to_radians(), 0.0, 0.0),
+            from_heading_pitch_roll(10f64.to_radians(), 0.0, 0.0),
+        );
+        let text = format!(
+            "t_s,qw,qx,qy,qz\n0,{},{},{},{}\n2,{},{},{},{}\n",
+            qa.w, qa.x, qa.y, qa.z, qb.w, qb.x, qb.y, qb.z
+        );
+        let tw = Trajectory::parse(&text, "w.csv").unwrap();
+        assert!((tw.hpr_at(1.0)[0].to_degrees() - 360.0).abs() < 1e-6, "{}", tw.hpr_at(1.0)[0].to_degrees());
+        assert!((tw.hpr_at(2.0)[0].to_degrees() - 370.0).abs() < 1e-6);
         for (text, key) in [
             ("t_s,heading_deg,pitch_deg,roll_deg\n0,1,0,0\n0,2,0,0\n", "t_s, row 3"),
             ("t_s,heading_deg\n0,1\n", "(columns)"),
