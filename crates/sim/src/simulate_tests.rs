@@ -227,3 +227,30 @@ fn dataset_files_are_complete_and_night_is_flagged() {
     // No temporary files left behind.
     assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 2);
 }
+
+/// The embedded default scenario builds (through `run::prepare`) and simulates in daylight
+/// without flags; a scenario whose rate exceeds the channel scan is rejected naming the key.
+#[test]
+fn default_scenario_simulates_cleanly() {
+    let scenario = crate::Scenario::default_scenario();
+    let prep = crate::run::prepare(&scenario, "default", None).unwrap();
+    let input = SimInput {
+        sensor: &prep.sensor,
+        light: prep.light.as_ref(),
+        sun: Some(&prep.sun),
+        motion: &prep.motion,
+        sampling: prep.sampling,
+        t0_unix_s: prep.t0_unix_s,
+    };
+    let rows = simulate(&input);
+    assert_eq!(rows.len() as u64, prep.sampling.n_samples);
+    assert!(rows.iter().all(|r| r.flags == 0), "flagged rows in the default scenario");
+    assert!(rows.iter().all(|r| r.sample.volts_v.iter().all(|v| v.is_finite() && v.abs() < 1.0)));
+    // The yaw rate turns the heading: 4 deg/s over the run.
+    let last = rows.last().unwrap();
+    assert!((last.rotation_rad.to_degrees() - 4.0 * last.t_s).abs() < 1e-9);
+    let mut bad = scenario.clone();
+    bad.sampling.rate_hz = 500.0;
+    let e = crate::run::prepare(&bad, "bad.toml", None).err().unwrap();
+    assert_eq!((e.source.as_str(), e.key.as_str()), ("bad.toml", "sampling.rate_hz"));
+}
