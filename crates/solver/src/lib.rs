@@ -4,9 +4,11 @@
 //! the error model eq. 11-14, [`model`]) and the angle-computation methods that invert it:
 //!
 //! * [`Method::Lambrinos`]: units 1 and 2, solved exactly (Lambrinos et al. 2000);
-//! * [`Method::Zhao`]: the pair chosen by the input, dropping the unit nearest its extreme
-//!   (Zhao et al. 2009; rule documented in [`pair`]);
-//! * [`Method::LeastSquares`]: all N >= 2 units, paper eq. 4-10 (re-derived in `geometry.rs`);
+//! * [`Method::Zhao`]: the pair chosen by the input angle, dropping the unit least sensitive to
+//!   phi (nearest its extreme) at a least-squares pre-estimate (Zhao et al. 2009; rule and why in
+//!   [`pair`]);
+//! * [`Method::LeastSquares`]: all N >= 2 units, paper eq. 4-10 (re-derived, with the seed text's
+//!   sign fixes, in [`ls`]);
 //! * [`Method::WeightedLeastSquares`]: LS with maximum-likelihood row weights from the propagated
 //!   voltage noise (beyond the paper; derivation in [`ls`]).
 //!
@@ -44,7 +46,7 @@ pub use solution::{COND_LIMIT, MIN_DEGREE, Solution, SolveError, SolveFlags};
 pub enum Method {
     /// Units 1 and 2, exactly (Lambrinos et al. 2000).
     Lambrinos,
-    /// The pair without the unit nearest its extreme (Zhao et al. 2009).
+    /// The pair without the unit least sensitive to phi at the estimated input (Zhao et al. 2009).
     Zhao,
     /// Least squares over all units (paper eq. 4-10).
     LeastSquares,

@@ -8,6 +8,16 @@
 //! it reaches 10^4 and more; every solution carries cond(A) and is flagged above
 //! [`crate::COND_LIMIT`].
 //!
+//! Rows (re-derived from eq. 2; the seed text's eq. 5 is garbled): with `R_i = 10^(2 V_i)`,
+//! `R_i (1 + d cos(2phi - 2a_i2)) = 1 + d cos(2phi - 2a_i1)` gives
+//! `a_i1 = R_i cos 2a_i2 - cos 2a_i1`, `a_i2 = R_i sin 2a_i2 - sin 2a_i1`, `y_i = 1 - R_i`.
+//! **Sign fixes against the seed text:** its eq. (5) lost its layout (the three minus signs sit
+//! detached at the end of the lines and the exponents `2V_i` on lines of their own); the derivation
+//! puts the `R_i` factor on the alpha_i2 (denominator-polarizer) terms, the minus on the
+//! alpha_i1 terms, and `y_i = 1 - R_i`, not `R_i - 1` (the other placements mirror phi or move it
+//! by 90 deg, which the error-free tests catch). Its eq. (12) lost its tildes: read as
+//! `V_true = V_meas - b`, `alpha_true = alpha_nominal - eps` (measured = true + error, eq. 17).
+//!
 //! WLS (derivation): the voltages carry the noise (sigma_i per unit), not the rows. The row
 //! residual `g_i = a_i.r - y_i = R_i (1 + d cos(2phi - 2a_i2)) - (1 + d cos(2phi - 2a_i1))` has
 //! `dg_i/dV_i = 2 ln10 R_i (1 + d cos(2phi - 2a_i2))`, so a voltage error delta V_i moves row i by
