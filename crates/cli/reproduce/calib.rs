@@ -221,7 +221,50 @@ fn table3(args: &super::Args) -> anyhow::Result<String> {
         &args.out,
         "table3.csv",
     )?;
+    if let Err(e) = indoor_outdoor(args, &mut s) {
+        writeln!(s, "\nIndoor to outdoor (beyond the paper): not available: {e:#}")?;
+    }
     Ok(s)
+}
+
+/// Beyond the paper: calibrate under the LCD, measure under the sky (and calibrate under the sky
+/// for comparison); `table3_indoor_outdoor.csv`.
+fn indoor_outdoor(args: &super::Args, s: &mut String) -> anyhow::Result<()> {
+    let io = calib_paper::indoor_outdoor(args.seed).map_err(|e| anyhow::anyhow!("indoor to outdoor: {e}"))?;
+    writeln!(
+        s,
+        "\nIndoor to outdoor (beyond the paper): the same sensor calibrated under the LCD and on the turntable"
+    )?;
+    writeln!(s, "under the sky ({}), then measured level under the sky at 90 headings.", io.sky)?;
+    writeln!(s, "{:<16} {}", "parameter", TABLE2_COLUMNS.map(|c| format!("{c:>9}")).join(" "))?;
+    let row = |v: &[f64; 8]| v.iter().map(|x| format!("{x:9.3}")).collect::<Vec<_>>().join(" ");
+    writeln!(s, "{:<16} {}", "LCD calibration", row(&io.lcd.0))?;
+    writeln!(s, "{:<16} {}", "  standard error", row(&io.lcd.1))?;
+    writeln!(s, "{:<16} {}", "sky calibration", row(&io.sky_cal.0))?;
+    writeln!(s, "{:<16} {}", "  standard error", row(&io.sky_cal.1))?;
+    let mut diff = [0.0; 8];
+    for c in 0..8 {
+        diff[c] = io.sky_cal.0[c] - io.lcd.0[c];
+    }
+    writeln!(s, "{:<16} {}", "sky - LCD", row(&diff))?;
+    writeln!(
+        s,
+        "Outdoor angle error vs the true e-vector (mean / std / max |err - mean|, deg; mean LS degree {:.3}):",
+        io.mean_d
+    )?;
+    let names = ["nominal, no bias correction", "LCD calibration", "sky calibration"];
+    for (n, e) in names.iter().zip(&io.errors_deg) {
+        writeln!(s, "  {n:<28} {:7.3} / {:6.3} / {:6.3}", e.0, e.1, e.2)?;
+    }
+    write_csv(
+        CsvTable::new()
+            .with_text("calibration", names.iter().map(|n| n.to_string()).collect())
+            .with_f64("mean_err_deg", io.errors_deg.iter().map(|e| e.0).collect())
+            .with_f64("std_err_deg", io.errors_deg.iter().map(|e| e.1).collect())
+            .with_f64("max_dev_deg", io.errors_deg.iter().map(|e| e.2).collect()),
+        &args.out,
+        "table3_indoor_outdoor.csv",
+    )
 }
 
 fn figures(args: &super::Args) -> anyhow::Result<String> {

@@ -272,8 +272,10 @@ pub struct Table3 {
 /// Stream index of the Table 3 sensor noise.
 const STREAM_TABLE3: u64 = 0x5441_4233; // "TAB3"
 
-/// Table 3 (see the module docs for the set-up).
-pub fn table3(seed: u64) -> Result<Table3, String> {
+/// The paper's real sensor as simulated for Table 3: `polns-xian2014` with the Table 3 final
+/// angles as the true installation angles, the Table 3 biases as LOG104 offsets and 1.25 mV rms
+/// ADC noise. Returns the sensor and the true effective biases (mV).
+pub fn table3_sensor() -> Result<(skypol_sensor::Sensor, Vec<f64>), String> {
     let nominal = paper_nominal_rad();
     let truth_angles: Vec<[f64; 2]> =
         PAPER_TABLE3_ANGLES_DEG.iter().map(|a| [a[0].to_radians(), a[1].to_radians()]).collect();
@@ -286,7 +288,13 @@ pub fn table3(seed: u64) -> Result<Table3, String> {
     }
     let truth_biases_mv: Vec<f64> =
         params.units.iter().map(|u| (u.log104.offset_v + params.adc.offset_error_v) * 1e3).collect();
-    let sensor = skypol_sensor::Sensor::new(params).map_err(|e| e.to_string())?;
+    Ok((skypol_sensor::Sensor::new(params).map_err(|e| e.to_string())?, truth_biases_mv))
+}
+
+/// Table 3 (see the module docs for the set-up).
+pub fn table3(seed: u64) -> Result<Table3, String> {
+    let nominal = paper_nominal_rad();
+    let (sensor, truth_biases_mv) = table3_sensor()?;
     let aop_az_rad = 30f64.to_radians();
     let lcd = LcdSource::paper(0.9, aop_az_rad)?;
     let protocol = TurntableProtocol::paper();
@@ -348,6 +356,106 @@ pub fn table3(seed: u64) -> Result<Table3, String> {
         mean_d,
         before_deg: before,
         after_deg: after,
+    })
+}
+
+/// Stream index of the indoor-to-outdoor draws.
+const STREAM_OUTDOOR: u64 = 0x4F55_5444; // "OUTD"
+
+/// Calibration data of the turntable protocol under any light field, simulating only the epochs
+/// the protocol selects (the others would be discarded).
+fn turntable_data(
+    sensor: &skypol_sensor::Sensor,
+    light: &dyn skypol_polar::LightField,
+    protocol: &TurntableProtocol,
+    t0_unix_s: f64,
+    seed: u64,
+) -> CalibData {
+    let per_step = protocol.samples_per_step();
+    let rows: Vec<(f64, Vec<f64>)> = (0..protocol.steps)
+        .into_par_iter()
+        .flat_map_iter(|k| {
+            let q = protocol.attitude(k);
+            protocol.select_epochs(k, per_step, seed).into_iter().map(move |j| {
+                let mut rng = rng_for(derive_seed(seed, STREAM_OUTDOOR), (k * per_step + j) as u64);
+                let s = sensor.sample(light, |_| q, t0_unix_s + protocol.t_s(k, j), &mut rng);
+                (protocol.rotation_rad(k), s.volts_v)
+            })
+        })
+        .collect();
+    let mut data = CalibData { n_units: sensor.n_units(), rotations_rad: Vec::new(), voltages_v: Vec::new() };
+    for (r, v) in rows {
+        data.rotations_rad.push(r);
+        data.voltages_v.extend(v);
+    }
+    data
+}
+
+/// Indoor to outdoor (beyond the paper; Wang, Chu et al. 2019, Sensors 19(16):3448, report that
+/// indoor parameters do not transfer outdoors): the Table 3 sensor calibrated under the LCD and,
+/// for comparison, on the same turntable under the default scenario's clear sky at
+/// [`OUTDOOR_START_UTC`] (sun fixed), then measured level under that sky at 90 headings.
+#[derive(Clone, Debug)]
+pub struct IndoorOutdoor {
+    /// The sky, one line.
+    pub sky: String,
+    /// LCD-calibrated parameters and standard errors (paper units: deg, mV).
+    pub lcd: ([f64; 8], [f64; 8]),
+    /// Sky-calibrated parameters and standard errors.
+    pub sky_cal: ([f64; 8], [f64; 8]),
+    /// Mean LS degree of polarization outdoors.
+    pub mean_d: f64,
+    /// Outdoor angle error (mean, std, max |err - mean|), deg, with nominal angles and no bias
+    /// correction, with the LCD calibration, with the sky calibration.
+    pub errors_deg: [(f64, f64, f64); 3],
+}
+
+/// Time of the outdoor part: 07:30 China Standard Time at the default site (Changsha).
+pub const OUTDOOR_START_UTC: &str = "2014-06-20T23:30:00Z";
+
+/// The indoor-to-outdoor experiment (see [`IndoorOutdoor`]).
+pub fn indoor_outdoor(seed: u64) -> Result<IndoorOutdoor, String> {
+    let nominal = paper_nominal_rad();
+    let (sensor, _) = table3_sensor()?;
+    let protocol = TurntableProtocol::paper();
+    let lcd = LcdSource::paper(0.9, 30f64.to_radians())?;
+    let lcd_data = turntable_data(&sensor, &lcd, &protocol, 1.4e9, derive_seed(seed, 1));
+    let lcd_cal = calibrate(&lcd_data, &nominal, &CalibConfig::default()).map_err(|e| format!("LCD: {e}"))?;
+    let mut sc = crate::scenario::Scenario::default_scenario();
+    // A low morning sun (elevation about 20 deg): the zenith is then strongly polarized
+    // (d ~ 0.6); at the default 10:00 the zenith d is ~0.2 and the sky calibration diverges.
+    sc.site.start_utc = OUTDOOR_START_UTC.to_string();
+    let name = crate::scenario::DEFAULT_SCENARIO_NAME;
+    let (sky, _, t0) = sc.sky.build_for_site(&sc.site, 0.0, name).map_err(|e| e.to_string())?;
+    let sky_data = turntable_data(&sensor, sky.as_ref(), &protocol, t0, derive_seed(seed, 2));
+    let sky_cal = calibrate(&sky_data, &nominal, &CalibConfig::default()).map_err(|e| format!("sky: {e}"))?;
+    let samples: Vec<skypol_sensor::Sample> = (0..90)
+        .into_par_iter()
+        .map(|k| {
+            let q = skypol_polar::attitude::from_heading_pitch_roll((4.0 * k as f64).to_radians(), 0.0, 0.0);
+            let mut rng = rng_for(derive_seed(seed, STREAM_OUTDOOR), 1_000_000 + k as u64);
+            sensor.sample(sky.as_ref(), |_| q, t0, &mut rng)
+        })
+        .collect();
+    let err = |f: &dyn Fn(&[f64]) -> f64| -> (f64, f64, f64) {
+        let e: Vec<f64> =
+            samples.iter().map(|s| wrap_axis_rad(f(&s.volts_v) - s.phi_true_rad).to_degrees()).collect();
+        let (m, sd, _) = curve_stats(&e);
+        (m, sd, e.iter().fold(0.0f64, |a, x| a.max((x - m).abs())))
+    };
+    let mean_d = samples.iter().map(|s| lcd_cal.params.corrected_angle(&nominal, &s.volts_v).d).sum::<f64>()
+        / samples.len() as f64;
+    let pack = |c: &Calibration| (paper_units(&c.params), paper_units(&c.last().standard_errors()));
+    Ok(IndoorOutdoor {
+        sky: format!("{} at {}", sc.sky.describe(), sc.site.start_utc),
+        lcd: pack(&lcd_cal),
+        sky_cal: pack(&sky_cal),
+        mean_d,
+        errors_deg: [
+            err(&|v| ls_angle(&nominal, v).phi_rad),
+            err(&|v| lcd_cal.params.corrected_angle(&nominal, v).phi_rad),
+            err(&|v| sky_cal.params.corrected_angle(&nominal, v).phi_rad),
+        ],
     })
 }
 
