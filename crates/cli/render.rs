@@ -31,7 +31,8 @@ const MAX_FRAMES: usize = 100_000;
 
 /// Arguments of `skypol render`.
 #[derive(clap::Args, Debug)]
-#[command(long_about = "Render all-sky maps of the polarized sky of a scenario (its [site], [sky] and, if \
+#[command(
+    after_long_help = "Render all-sky maps of the polarized sky of a scenario (its [site], [sky] and, if \
 present, [clouds] sections) as an all-sky camera looking straight up sees it: equidistant fisheye, \
 zenith at the centre, north up, east left, horizon = inscribed circle.\n\n\
 Writes DIR/sky.exr (one part, f32 channels S0, S1, S2 in W m^-2 sr^-1 band-integrated, DoP, AoP in \
@@ -43,7 +44,8 @@ With --frames K the sun moves: K frames --every DURATION apart from the start ti
 DIR/frame-NNNN/ with the same four files.\n\n\
 Examples:\n  skypol render --out /tmp/sky                      (embedded default scenario, Changsha)\n  \
 skypol render skies/changsha-sunset-berry.toml --out /tmp/sunset --size 1024\n  \
-skypol render --out /tmp/day --at 2014-06-21T08:00:00+08:00 --frames 12 --every 30min")]
+skypol render --out /tmp/day --at 2014-06-21T08:00:00+08:00 --frames 12 --every 30min"
+)]
 pub struct Args {
     /// Scenario file (TOML); the embedded default scenario (skies/default.toml) when omitted.
     pub scenario: Option<PathBuf>,
@@ -72,7 +74,7 @@ pub struct Args {
     /// Write into a non-empty output folder, replacing files of the same name.
     #[arg(long)]
     pub force: bool,
-    /// No progress bar, no warnings summary, no summary line.
+    /// No progress bar and no summary line (warnings are still printed).
     #[arg(long)]
     pub quiet: bool,
 }
@@ -222,9 +224,12 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let multi = frames.len() > 1;
     let mut dark_frames = Vec::new();
     let mut last_map: Option<SkyMap> = None;
+    let (mut render_s, mut encode_s, mut write_s) = (0.0, 0.0, 0.0);
     for (k, (t, utc, sun)) in frames.iter().enumerate() {
         bar.set_message(format!("{}/{}", k + 1, frames.len()));
+        let t_render = Instant::now();
         let map = skypol_render::render_sky_map_with_progress(light.as_ref(), *t, n, &|r| bar.inc(r));
+        render_s += t_render.elapsed().as_secs_f64();
         let below = !sun.is_up();
         if below {
             dark_frames.push(utc.to_rfc3339());
@@ -249,7 +254,9 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             extra,
         };
         let dir = if multi { args.out.join(format!("frame-{k:04}")) } else { args.out.clone() };
-        write_frame(&dir, &map, &header)?;
+        let (enc, wr) = write_frame(&dir, &map, &header)?;
+        encode_s += enc;
+        write_s += wr;
         last_map = Some(map);
     }
     bar.finish_and_clear();
@@ -269,11 +276,14 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         let dop_max =
             last_map.as_ref().map(|m| m.dop.iter().copied().filter(|d| d.is_finite()).fold(0.0, f32::max));
         eprintln!(
-            "wrote {} frame(s) of {n}x{n} px to {} in {:.2} s; first frame {}: sun azimuth {:.2} deg, \
-             elevation {:.2} deg; max DoP {:.3}",
+            "wrote {} frame(s) of {n}x{n} px to {} in {:.2} s (sky {:.2} s, encoding {:.2} s, writing {:.2} s); \
+             first frame {}: sun azimuth {:.2} deg, elevation {:.2} deg; max DoP {:.3}",
             frames.len(),
             args.out.display(),
             start.elapsed().as_secs_f64(),
+            render_s,
+            encode_s,
+            write_s,
             utc.to_rfc3339(),
             sun.azimuth_rad.to_degrees(),
             90.0 - sun.zenith_rad.to_degrees(),
@@ -283,22 +293,26 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     Ok(())
 }
 
-/// Encodes and writes `sky.exr` and the three PNG previews into `dir` (each atomically).
-fn write_frame(dir: &Path, map: &SkyMap, header: &MapHeader) -> anyhow::Result<()> {
+/// Encodes and writes `sky.exr` and the three PNG previews into `dir` (each atomically); returns the
+/// encoding and writing wall times (s).
+fn write_frame(dir: &Path, map: &SkyMap, header: &MapHeader) -> anyhow::Result<(f64, f64)> {
     std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+    let t_enc = Instant::now();
     let exr = encode_exr(map, header)?;
     let pngs = [
         ("radiance.png", encode_png(map, Preview::Radiance)?),
         ("dop.png", encode_png(map, Preview::Dop)?),
         ("aop.png", encode_png(map, Preview::Aop)?),
     ];
+    let encode_s = t_enc.elapsed().as_secs_f64();
+    let t_write = Instant::now();
     let path = dir.join("sky.exr");
     write_atomic(&path, &exr).with_context(|| format!("writing {}", path.display()))?;
     for (name, bytes) in pngs {
         let path = dir.join(name);
         write_atomic(&path, &bytes).with_context(|| format!("writing {}", path.display()))?;
     }
-    Ok(())
+    Ok((encode_s, t_write.elapsed().as_secs_f64()))
 }
 
 #[cfg(test)]

@@ -1,9 +1,10 @@
-//! `sky.exr`: one part, five f32 channels `S0`, `S1`, `S2`, `DoP`, `AoP` (ZIP16 scan lines, lossless,
+//! `sky.exr`: one part, five f32 channels `S0`, `S1`, `S2`, `DoP`, `AoP` (ZIP1 scan lines, lossless,
 //! readable by OpenEXR, tev and Python), the [`MapHeader`] as `Text` layer attributes.
 
+use exr::meta::attribute::LineOrder;
 use exr::prelude::{
-    AnyChannel, AnyChannels, AttributeValue, Encoding, FlatSamples, Image, Layer, LayerAttributes,
-    ReadChannels, ReadLayers, Text, WritableImage, read,
+    AnyChannel, AnyChannels, AttributeValue, Blocks, Compression, Encoding, FlatSamples, Image, Layer,
+    LayerAttributes, ReadChannels, ReadLayers, Text, WritableImage, read,
 };
 use std::collections::BTreeMap;
 use std::io::Cursor;
@@ -15,6 +16,13 @@ use crate::map::SkyMap;
 
 /// The channel names, exactly as written.
 pub const CHANNEL_NAMES: [&str; 5] = ["S0", "S1", "S2", "DoP", "AoP"];
+
+/// The encoding: ZIP compression of single scan lines (OpenEXR's `ZIPS`), lossless. Measured on a
+/// 2048 px sky map of five f32 channels (84 MB raw), this machine, exr 1.74: ZIP1 2.1 s / 61.7 MB,
+/// ZIP16 (`Encoding::SMALL_LOSSLESS`) 7.7 s / 57.4 MB, PIZ 5.1 s / 44.0 MB, RLE 0.6 s / 83.9 MB:
+/// float noise compresses poorly, so the fastest real compression wins.
+pub const ENCODING: Encoding =
+    Encoding { compression: Compression::ZIP1, blocks: Blocks::ScanLines, line_order: LineOrder::Increasing };
 
 fn text(s: &str) -> Result<Text, RenderError> {
     Text::new_or_none(s).ok_or_else(|| RenderError::Exr(format!("attribute text is not Latin-1: {s:?}")))
@@ -37,7 +45,7 @@ pub fn encode_exr(map: &SkyMap, header: &MapHeader) -> Result<Vec<u8>, RenderErr
     for (k, v) in header.attributes() {
         attrs.other.insert(text(&k)?, AttributeValue::Text(text(&v)?));
     }
-    let layer = Layer::new((n, n), attrs, Encoding::SMALL_LOSSLESS, AnyChannels::sort(channels.into()));
+    let layer = Layer::new((n, n), attrs, ENCODING, AnyChannels::sort(channels.into()));
     let image = Image::from_layer(layer);
     let mut buf = Cursor::new(Vec::new());
     image.write().to_buffered(&mut buf).map_err(|e| RenderError::Exr(e.to_string()))?;
@@ -160,6 +168,8 @@ mod tests {
         let bytes = encode_exr(&sample_map(8), &MapHeader::default()).unwrap();
         let meta = exr::meta::MetaData::read_from_buffered(Cursor::new(&bytes), false).unwrap();
         assert_eq!(meta.headers.len(), 1, "one part");
+        assert_eq!(meta.headers[0].compression, Compression::ZIP1);
+        assert!(!meta.headers[0].deep && meta.headers[0].blocks == exr::meta::BlockDescription::ScanLines);
         let mut names: Vec<String> =
             meta.headers[0].channels.list.iter().map(|c| c.name.to_string()).collect();
         names.sort();

@@ -14,7 +14,7 @@
 //! ## Design decisions
 //! * Rows are rendered in parallel (rayon), one [`skypol_polar::LightField::eval_batch`] per row.
 //! * Encoders return bytes and do no file I/O, so that callers write them atomically
-//!   (`skypol_sim::io`); the EXR is one part with f32 channels (ZIP16, lossless), custom metadata as
+//!   (`skypol_sim::io`); the EXR is one part with f32 channels (ZIP1 scan lines, lossless), custom metadata as
 //!   `Text` layer attributes.
 //! * Colormaps ([`colormap`]): viridis from its published table, a cyclic RGB-cosine wheel for AoP,
 //!   logarithmic grey tone mapping for radiance.
