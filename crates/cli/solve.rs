@@ -230,3 +230,106 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     }
     Ok(())
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use skypol_solver::{model_voltages, paper_units};
+
+    fn args(dir: &Path, method: &str) -> Args {
+        Args {
+            samples: dir.join("s.csv"),
+            method: method.into(),
+            calib: None,
+            sensor: None,
+            out: dir.join("a.csv"),
+            summary: Some(dir.join("sum.json")),
+            quiet: true,
+        }
+    }
+
+    /// Biased voltages from calibrated-looking true angles; solving with the matching calib file
+    /// recovers phi exactly, without it the error shows, and the summary agrees with the CSV.
+    #[test]
+    fn solve_with_and_without_calib() {
+        let dir = tempfile::tempdir().unwrap();
+        let truth: Vec<PolOpUnit> = [[0.0, 91.0], [59.0, 151.0], [121.0, 209.0]]
+            .iter()
+            .map(|a| PolOpUnit::from_deg(a[0], a[1]))
+            .collect();
+        let biases = [0.004, -0.006, 0.002];
+        let phis: Vec<f64> = (0..60).map(|k| k as f64 * 3.0).collect();
+        let mut cols = vec![Vec::new(); 3];
+        for p in &phis {
+            for (i, v) in model_voltages(p.to_radians(), 0.6, &truth).iter().enumerate() {
+                cols[i].push(v + biases[i]);
+            }
+        }
+        let mut t = CsvTable::new().with_f64("t_s", phis.iter().map(|p| p / 100.0).collect());
+        for (i, c) in cols.into_iter().enumerate() {
+            t = t.with_f64(format!("v{}_v", i + 1), c);
+        }
+        t = t.with_f64("phi_true_deg", phis.clone());
+        t.write_atomic(&dir.path().join("s.csv")).unwrap();
+        let calib = serde_json::json!({
+            "installation_angles_deg": [[0.0, 91.0], [59.0, 151.0], [121.0, 209.0]],
+            "biases_v": biases,
+        });
+        std::fs::write(dir.path().join("calib.json"), calib.to_string()).unwrap();
+
+        for method in ["ls", "lambrinos", "zhao", "wls"] {
+            let mut a = args(dir.path(), method);
+            a.calib = Some(dir.path().join("calib.json"));
+            run(a).unwrap();
+            let text = std::fs::read_to_string(dir.path().join("a.csv")).unwrap();
+            assert!(text.starts_with("t_s,phi_deg,d,residual_v,condition,flags,phi_err_deg\n"), "{text}");
+            let mut rdr = csv::Reader::from_reader(text.as_bytes());
+            let mut n = 0;
+            for rec in rdr.records() {
+                let rec = rec.unwrap();
+                let err: f64 = rec[6].parse().unwrap();
+                let d: f64 = rec[2].parse().unwrap();
+                assert!(err.abs() < 1e-9 && (d - 0.6).abs() < 1e-9, "{method}: {rec:?}");
+                assert_eq!(&rec[5], "good");
+                n += 1;
+            }
+            assert_eq!(n, phis.len());
+        }
+        // Without calibration the biases and angle errors show up in the summary.
+        run(args(dir.path(), "ls")).unwrap();
+        let sum: serde_json::Value =
+            serde_json::from_slice(&std::fs::read(dir.path().join("sum.json")).unwrap()).unwrap();
+        let max = sum["phi_err_deg"]["max_abs"].as_f64().unwrap();
+        assert!(max > 0.1 && max < 3.0, "{sum}");
+        assert_eq!(sum["samples"], 60);
+        assert_eq!(sum["method"], "ls");
+    }
+
+    #[test]
+    fn bad_inputs_are_exit_code_2() {
+        let dir = tempfile::tempdir().unwrap();
+        let v = model_voltages(0.3, 0.5, &paper_units());
+        std::fs::write(dir.path().join("s.csv"), format!("v1_v,v2_v,v3_v\n{},{},{}\n", v[0], v[1], v[2]))
+            .unwrap();
+        let code = |a: Args| crate::errors::exit_code_of(&run(a).unwrap_err());
+        let mut a = args(dir.path(), "nope");
+        assert_eq!(code(a), 2);
+        a = args(dir.path(), "ls");
+        a.calib = Some(dir.path().join("missing.json"));
+        assert_eq!(code(a), 2);
+        a = args(dir.path(), "ls");
+        a.sensor = Some("no-such-preset".into());
+        assert_eq!(code(a), 2);
+        std::fs::write(
+            dir.path().join("c2.json"),
+            r#"{"installation_angles_deg": [[0,90],[60,150]], "biases_v": [0,0]}"#,
+        )
+        .unwrap();
+        a = args(dir.path(), "ls");
+        a.calib = Some(dir.path().join("c2.json"));
+        assert_eq!(code(a), 2, "2-unit calibration for 3-unit samples");
+        std::fs::write(dir.path().join("s.csv"), "v1_v,v2_v,v3_v\n0.1,NaN,0.2\n").unwrap();
+        assert_eq!(code(args(dir.path(), "ls")), 2);
+        assert!(!dir.path().join("a.csv").exists(), "nothing written on bad input");
+    }
+}
