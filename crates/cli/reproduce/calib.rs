@@ -242,10 +242,7 @@ fn indoor_outdoor(args: &super::Args, s: &mut String) -> anyhow::Result<()> {
     writeln!(s, "{:<16} {}", "  standard error", row(&io.lcd.1))?;
     writeln!(s, "{:<16} {}", "sky calibration", row(&io.sky_cal.0))?;
     writeln!(s, "{:<16} {}", "  standard error", row(&io.sky_cal.1))?;
-    let mut diff = [0.0; 8];
-    for c in 0..8 {
-        diff[c] = io.sky_cal.0[c] - io.lcd.0[c];
-    }
+    let diff: [f64; 8] = std::array::from_fn(|c| io.sky_cal.0[c] - io.lcd.0[c]);
     writeln!(s, "{:<16} {}", "sky - LCD", row(&diff))?;
     writeln!(
         s,

@@ -148,10 +148,10 @@ mod tests {
         let p = prep.sensor.params();
         let mut nominal_err_max = 0.0f64;
         for (u, est) in p.units.iter().zip(&file.installation_angles_deg) {
-            for j in 0..2 {
+            for (j, est_j) in est.iter().enumerate() {
                 let truth = u.alpha_true_rad(j).to_degrees();
-                let e = (est[j] - truth + 90.0).rem_euclid(180.0) - 90.0;
-                assert!(e.abs() < 0.3, "unit angle {} vs true {truth}", est[j]);
+                let e = (est_j - truth + 90.0).rem_euclid(180.0) - 90.0;
+                assert!(e.abs() < 0.3, "unit angle {est_j} vs true {truth}");
                 nominal_err_max = nominal_err_max.max(u.alpha_error_rad[j].to_degrees().abs());
             }
         }

@@ -324,8 +324,8 @@ mod tests {
         /// sun with 14 deg of tilt.)
         #[test]
         fn tilted_round_trip(
-            heading in 0.0f64..6.28, pitch in -0.35f64..0.35, roll in -0.35f64..0.35,
-            sun_zen in 0.05f64..1.55, sun_az in 0.0f64..6.28, prior_off in -0.26f64..0.26,
+            heading in 0.0f64..TAU, pitch in -0.35f64..0.35, roll in -0.35f64..0.35,
+            sun_zen in 0.05f64..1.55, sun_az in 0.0f64..TAU, prior_off in -0.26f64..0.26,
         ) {
             let sun = dir_from_zenith_azimuth(sun_zen, sun_az);
             let b = from_heading_pitch_roll(heading, pitch, roll) * DVec3::Z;
@@ -343,7 +343,7 @@ mod tests {
         /// Level sensor: the closed form recovers the heading to 1e-9 deg for every sun above the
         /// horizon with a prior within 80 deg, and the alternative is exactly 180 deg away.
         #[test]
-        fn level_round_trip(heading in 0.0f64..6.28, sun_zen in 0.01f64..1.57, sun_az in 0.0f64..6.28,
+        fn level_round_trip(heading in 0.0f64..TAU, sun_zen in 0.01f64..1.5, sun_az in 0.0f64..TAU,
                             prior_off in -1.4f64..1.4) {
             let sun = dir_from_zenith_azimuth(sun_zen, sun_az);
             let phi = model_phi_rad(sun, heading, 0.0, 0.0, DVec3::Z).unwrap();

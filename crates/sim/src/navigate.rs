@@ -244,6 +244,92 @@ impl ErrorStats {
     }
 }
 
+/// Width of the histogram bins of [`ErrorAccumulator`], degrees.
+pub const HIST_BIN_DEG: f64 = 1e-3;
+
+/// Largest absolute error the histogram resolves, degrees (larger errors go in the last bin).
+pub const HIST_MAX_DEG: f64 = 180.0;
+
+/// Error statistics in constant memory for runs of any length: the moments and the maximum
+/// exactly, the 95th percentile from a histogram of `|e|` with bins of [`HIST_BIN_DEG`] (so it is
+/// accurate to one bin, 0.001 deg, and never above the maximum). Degrees in.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ErrorAccumulator {
+    n: usize,
+    missing: usize,
+    sum: f64,
+    sum2: f64,
+    max_abs: f64,
+    hist: Vec<u32>,
+}
+
+impl Default for ErrorAccumulator {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+impl ErrorAccumulator {
+    /// An empty accumulator.
+    pub fn new() -> Self {
+        let bins = (HIST_MAX_DEG / HIST_BIN_DEG).ceil() as usize + 1;
+        Self { n: 0, missing: 0, sum: 0.0, sum2: 0.0, max_abs: 0.0, hist: vec![0; bins] }
+    }
+
+    /// Adds one sample's error (`None` or non-finite: counted as missing).
+    pub fn push(&mut self, e: Option<f64>) {
+        match e {
+            Some(x) if x.is_finite() => {
+                self.n += 1;
+                self.sum += x;
+                self.sum2 += x * x;
+                self.max_abs = self.max_abs.max(x.abs());
+                let bin = ((x.abs() / HIST_BIN_DEG) as usize).min(self.hist.len() - 1);
+                self.hist[bin] += 1;
+            }
+            _ => self.missing += 1,
+        }
+    }
+
+    /// The statistics so far.
+    pub fn stats(&self) -> ErrorStats {
+        let n = self.n;
+        if n == 0 {
+            let nan = f64::NAN;
+            return ErrorStats {
+                n,
+                n_missing: self.missing,
+                max_abs: nan,
+                p95_abs: nan,
+                mean: nan,
+                std: nan,
+                rms: nan,
+            };
+        }
+        let rank = ((0.95 * n as f64).ceil() as usize).clamp(1, n);
+        let mut cum = 0usize;
+        let mut p95 = self.max_abs;
+        for (i, c) in self.hist.iter().enumerate() {
+            cum += *c as usize;
+            if cum >= rank {
+                p95 = ((i + 1) as f64 * HIST_BIN_DEG).min(self.max_abs);
+                break;
+            }
+        }
+        let mean = self.sum / n as f64;
+        let var = (self.sum2 / n as f64 - mean * mean).max(0.0);
+        ErrorStats {
+            n,
+            n_missing: self.missing,
+            max_abs: self.max_abs,
+            p95_abs: p95,
+            mean,
+            std: var.sqrt(),
+            rms: (self.sum2 / n as f64).sqrt(),
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -361,6 +447,29 @@ mod tests {
         assert!((s.mean - 0.0).abs() < 1e-15);
         assert!((s.rms - (14.0f64 / 3.0).sqrt()).abs() < 1e-15);
         assert!((s.std - s.rms).abs() < 1e-15);
+    }
+
+    /// The streaming statistics equal the exact ones (moments to rounding, the percentile to one
+    /// histogram bin).
+    #[test]
+    fn accumulator_matches_exact_stats() {
+        let values: Vec<Option<f64>> = (0..5000)
+            .map(|k| if k % 97 == 0 { None } else { Some(((k * 7919) % 1000) as f64 * 0.0123 - 6.0) })
+            .collect();
+        let exact = ErrorStats::of(values.iter().copied());
+        let mut acc = ErrorAccumulator::new();
+        values.iter().for_each(|v| acc.push(*v));
+        let s = acc.stats();
+        assert_eq!((s.n, s.n_missing), (exact.n, exact.n_missing));
+        assert_eq!(s.max_abs, exact.max_abs);
+        assert!((s.mean - exact.mean).abs() < 1e-12 && (s.rms - exact.rms).abs() < 1e-12);
+        assert!(
+            (s.p95_abs - exact.p95_abs).abs() <= HIST_BIN_DEG + 1e-12,
+            "{} vs {}",
+            s.p95_abs,
+            exact.p95_abs
+        );
+        assert!(s.p95_abs <= s.max_abs);
     }
 
     #[test]

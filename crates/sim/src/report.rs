@@ -9,7 +9,7 @@
 use serde::Serialize;
 use skypol_solver::Method;
 
-use crate::navigate::{ErrorStats, NavRow};
+use crate::navigate::{ErrorAccumulator, ErrorStats, NavRow};
 
 /// The columns of `navigation.csv`, in order.
 pub const NAV_COLUMNS: [&str; 12] = [
@@ -35,29 +35,97 @@ fn num(x: f64) -> String {
     if x.is_finite() { format!("{x:.9}") } else { String::new() }
 }
 
-/// `navigation.csv`: every method's rows, grouped by method in the order given.
+/// Streams `navigation.csv` rows to any writer (the header is written on creation).
+pub struct NavCsvWriter<W: std::io::Write> {
+    w: csv::Writer<W>,
+}
+
+impl<W: std::io::Write> NavCsvWriter<W> {
+    /// Starts the table on `inner`.
+    pub fn new(inner: W) -> Result<Self, csv::Error> {
+        let mut w = csv::Writer::from_writer(inner);
+        w.write_record(NAV_COLUMNS)?;
+        Ok(Self { w })
+    }
+
+    /// Writes one sample's row for `method`.
+    pub fn write_row(&mut self, method: Method, r: &NavRow) -> Result<(), csv::Error> {
+        self.w.write_record([
+            format!("{:.6}", r.t_s),
+            method.name().to_string(),
+            num(r.phi_rad.to_degrees()),
+            num(r.d),
+            num(r.residual_v),
+            r.solve_flags.to_string(),
+            opt(r.phi_err_rad.map(f64::to_degrees)),
+            opt(r.heading_rad.map(f64::to_degrees)),
+            opt(r.heading_err_rad.map(f64::to_degrees)),
+            u8::from(r.ambiguous).to_string(),
+            u8::from(r.weak).to_string(),
+            r.note.clone(),
+        ])
+    }
+
+    /// Flushes and returns the writer.
+    pub fn finish(self) -> Result<W, csv::Error> {
+        self.w.into_inner().map_err(|e| csv::Error::from(e.into_error()))
+    }
+}
+
+/// `navigation.csv` in memory: every method's rows, grouped by method in the order given.
 pub fn navigation_csv(methods: &[Method], rows: &[Vec<NavRow>]) -> Result<Vec<u8>, csv::Error> {
-    let mut w = csv::Writer::from_writer(Vec::new());
-    w.write_record(NAV_COLUMNS)?;
+    let mut w = NavCsvWriter::new(Vec::new())?;
     for (m, rows) in methods.iter().zip(rows) {
         for r in rows {
-            w.write_record([
-                format!("{:.6}", r.t_s),
-                m.name().to_string(),
-                num(r.phi_rad.to_degrees()),
-                num(r.d),
-                num(r.residual_v),
-                r.solve_flags.to_string(),
-                opt(r.phi_err_rad.map(f64::to_degrees)),
-                opt(r.heading_rad.map(f64::to_degrees)),
-                opt(r.heading_err_rad.map(f64::to_degrees)),
-                u8::from(r.ambiguous).to_string(),
-                u8::from(r.weak).to_string(),
-                r.note.clone(),
-            ])?;
+            w.write_row(*m, r)?;
         }
     }
-    w.into_inner().map_err(|e| csv::Error::from(e.into_error()))
+    w.finish()
+}
+
+/// One method's statistics accumulated sample by sample (constant memory).
+#[derive(Clone, Debug, PartialEq)]
+pub struct MethodAccumulator {
+    method: Method,
+    calibrated: bool,
+    phi: ErrorAccumulator,
+    heading: ErrorAccumulator,
+    n_ambiguous: usize,
+    n_weak: usize,
+}
+
+impl MethodAccumulator {
+    /// An empty accumulator for `method`.
+    pub fn new(method: Method, calibrated: bool) -> Self {
+        Self {
+            method,
+            calibrated,
+            phi: ErrorAccumulator::new(),
+            heading: ErrorAccumulator::new(),
+            n_ambiguous: 0,
+            n_weak: 0,
+        }
+    }
+
+    /// Adds one sample's row.
+    pub fn push(&mut self, r: &NavRow) {
+        self.phi.push(r.phi_err_rad.map(f64::to_degrees));
+        self.heading.push(r.heading_err_rad.map(f64::to_degrees));
+        self.n_ambiguous += usize::from(r.ambiguous);
+        self.n_weak += usize::from(r.weak);
+    }
+
+    /// The summary so far.
+    pub fn summary(&self) -> MethodSummary {
+        MethodSummary {
+            method: self.method.name().into(),
+            calibrated: self.calibrated,
+            phi_err_deg: self.phi.stats(),
+            heading_err_deg: self.heading.stats(),
+            n_ambiguous: self.n_ambiguous,
+            n_weak: self.n_weak,
+        }
+    }
 }
 
 /// One method's figures over a run.

@@ -27,7 +27,7 @@ use crate::calibration_phase::CalibOutcome;
 use crate::dataset::{self, flag_names, format_row, header_line};
 use crate::error::InputError;
 use crate::io::{AtomicFile, OutDirError, OutDirPolicy, prepare_out_dir, write_atomic};
-use crate::navigate::{NavConfig, NavRow, Navigator, Observation};
+use crate::navigate::{NavConfig, Navigator, Observation};
 use crate::report::{self, MethodSummary, RunSummary};
 use crate::scenario::Scenario;
 use crate::simulate::{SimInput, for_each_block};
@@ -142,6 +142,60 @@ pub fn nominal_units(sensor: &skypol_sensor::Sensor) -> Vec<PolOpUnit> {
         .collect()
 }
 
+/// One navigation (nominal or calibrated) streamed sample by sample: rows to its CSV, errors into
+/// constant-memory statistics, every `stride`-th error into the plot series.
+struct NavStream {
+    navigator: Navigator,
+    path: PathBuf,
+    writer: report::NavCsvWriter<AtomicFile>,
+    accs: Vec<report::MethodAccumulator>,
+    /// Per method: (t, heading error deg), (t, phi error deg).
+    plot: Vec<PlotSeries>,
+}
+
+impl NavStream {
+    fn new(navigator: Navigator, path: PathBuf, calibrated: bool) -> Result<Self, RunError> {
+        let file = AtomicFile::create(&path).map_err(write_err(&path))?;
+        let writer = report::NavCsvWriter::new(file)
+            .map_err(|e| RunError::Write { path: path.clone(), message: e.to_string() })?;
+        let methods = navigator.config().methods.clone();
+        let accs = methods.iter().map(|m| report::MethodAccumulator::new(*m, calibrated)).collect();
+        let plot = vec![(Vec::new(), Vec::new()); methods.len()];
+        Ok(Self { navigator, path, writer, accs, plot })
+    }
+
+    fn push(&mut self, obs: &Observation, sampled: bool) -> Result<(), RunError> {
+        let rows = self.navigator.push(obs);
+        let methods = &self.navigator.config().methods;
+        for (((m, r), acc), plot) in methods.iter().zip(&rows).zip(&mut self.accs).zip(&mut self.plot) {
+            self.writer
+                .write_row(*m, r)
+                .map_err(|e| RunError::Write { path: self.path.clone(), message: e.to_string() })?;
+            acc.push(r);
+            if sampled {
+                if let Some(e) = r.heading_err_rad {
+                    plot.0.push((r.t_s, e.to_degrees()));
+                }
+                if let Some(e) = r.phi_err_rad {
+                    plot.1.push((r.t_s, e.to_degrees()));
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// Commits the CSV; returns the summaries and the plot series.
+    fn finish(self) -> Result<(Vec<MethodSummary>, Vec<PlotSeries>), RunError> {
+        let path = self.path;
+        let file = self
+            .writer
+            .finish()
+            .map_err(|e| RunError::Write { path: path.clone(), message: e.to_string() })?;
+        file.commit().map_err(write_err(&path))?;
+        Ok((self.accs.iter().map(|a| a.summary()).collect(), self.plot))
+    }
+}
+
 /// One method's error series (for plots), decimated to at most this many points.
 const PLOT_POINTS: usize = 4000;
 
@@ -204,13 +258,18 @@ pub fn run_scenario(
                 biases_v: file.biases_v.clone(),
                 ..nav_cfg.clone()
             }));
+            files.push("navigation_calibrated.csv".to_string());
         }
         Some(CalibOutcome::Failed(why)) => {
             calibration_line = format!("did not converge: {why}; navigation uses the nominal angles only");
         }
         None => {}
     }
-    let mut navigator = Navigator::new(nav_cfg);
+    let mut nominal = NavStream::new(Navigator::new(nav_cfg), out_dir.join("navigation.csv"), false)?;
+    let mut calibrated = match cal_navigator {
+        Some(nav) => Some(NavStream::new(nav, out_dir.join("navigation_calibrated.csv"), true)?),
+        None => None,
+    };
     let input = SimInput {
         sensor: &prep.sensor,
         light: prep.light.as_ref(),
@@ -221,11 +280,8 @@ pub fn run_scenario(
     };
 
     let samples_path = out_dir.join("samples.csv");
-    let nav_path = out_dir.join("navigation.csv");
     let mut samples = AtomicFile::create(&samples_path).map_err(write_err(&samples_path))?;
     samples.write_all(header_line(n_units).as_bytes()).map_err(write_err(&samples_path))?;
-    let mut nav_rows: Vec<Vec<NavRow>> = vec![Vec::new(); methods.len()];
-    let mut cal_rows: Vec<Vec<NavRow>> = vec![Vec::new(); methods.len()];
     let mut zenith_dop: Vec<(f64, f64)> = Vec::new();
     let names = flag_names();
     let mut flag_counts = vec![0usize; names.len()];
@@ -258,15 +314,12 @@ pub fn run_scenario(
                         *c += 1;
                     }
                 }
-                for (rows, r) in nav_rows.iter_mut().zip(navigator.push(obs)) {
-                    rows.push(r);
+                let sampled = (*index as usize).is_multiple_of(stride);
+                nominal.push(obs, sampled)?;
+                if let Some(c) = calibrated.as_mut() {
+                    c.push(obs, sampled)?;
                 }
-                if let Some(nav) = cal_navigator.as_mut() {
-                    for (rows, r) in cal_rows.iter_mut().zip(nav.push(obs)) {
-                        rows.push(r);
-                    }
-                }
-                if (*index as usize).is_multiple_of(stride) {
+                if sampled {
                     zenith_dop.push((obs.t_s, *d_true));
                 }
             }
@@ -287,27 +340,19 @@ pub fn run_scenario(
     let text = serde_json::to_string_pretty(&manifest).unwrap_or_default() + "\n";
     write_atomic(&manifest_path, text.as_bytes()).map_err(write_err(&manifest_path))?;
 
-    let nav_bytes = report::navigation_csv(&methods, &nav_rows)
-        .map_err(|e| RunError::Write { path: nav_path.clone(), message: e.to_string() })?;
-    write_atomic(&nav_path, &nav_bytes).map_err(write_err(&nav_path))?;
-
-    files.extend(["samples.csv".to_string(), "manifest.json".into(), "navigation.csv".into()]);
-    let calibrated = cal_navigator.is_some();
-    if calibrated {
-        let path = out_dir.join("navigation_calibrated.csv");
-        let bytes = report::navigation_csv(&methods, &cal_rows)
-            .map_err(|e| RunError::Write { path: path.clone(), message: e.to_string() })?;
-        write_atomic(&path, &bytes).map_err(write_err(&path))?;
-        files.push("navigation_calibrated.csv".into());
-    }
-    files.extend(write_plots(
-        out_dir,
-        &methods,
-        &nav_rows,
-        if calibrated { Some(&cal_rows) } else { None },
-        &zenith_dop,
-        stride,
-    )?);
+    let (mut method_summaries, nominal_plot) = nominal.finish()?;
+    let calibrated_plot = match calibrated {
+        Some(c) => {
+            let (sums, plot) = c.finish()?;
+            method_summaries.extend(sums);
+            Some(plot)
+        }
+        None => None,
+    };
+    let mut produced = vec!["samples.csv".to_string(), "manifest.json".into(), "navigation.csv".into()];
+    produced.append(&mut files);
+    let mut files = produced;
+    files.extend(write_plots(out_dir, &methods, &nominal_plot, calibrated_plot.as_deref(), &zenith_dop)?);
     files.extend(write_snapshots(out_dir, &prep)?);
     files.push("summary.json".into());
     files.push("report.md".into());
@@ -317,18 +362,7 @@ pub fn run_scenario(
         scenario_source: source.to_string(),
         seed: prep.sampling.seed,
         n_samples: n as usize,
-        methods: methods
-            .iter()
-            .zip(&nav_rows)
-            .map(|(m, r)| MethodSummary::of(*m, false, r))
-            .chain(
-                methods
-                    .iter()
-                    .zip(&cal_rows)
-                    .filter(|_| calibrated)
-                    .map(|(m, r)| MethodSummary::of(*m, true, r)),
-            )
-            .collect(),
+        methods: method_summaries,
         sample_flags: names
             .iter()
             .zip(&flag_counts)
@@ -372,39 +406,35 @@ fn write_snapshots(out_dir: &Path, prep: &Prepared) -> Result<Vec<String>, RunEr
     Ok(names)
 }
 
+/// One method's decimated (t, heading error deg) and (t, phi error deg) series.
+type PlotSeries = (Vec<(f64, f64)>, Vec<(f64, f64)>);
+
 /// Heading error, phi error and zenith DoP vs time, as PNG line plots. Returns the file names.
 fn write_plots(
     out_dir: &Path,
     methods: &[Method],
-    rows: &[Vec<NavRow>],
-    cal_rows: Option<&[Vec<NavRow>]>,
+    plot: &[PlotSeries],
+    cal_plot: Option<&[PlotSeries]>,
     zenith_dop: &[(f64, f64)],
-    stride: usize,
 ) -> Result<Vec<String>, RunError> {
     use skypol_render::plot::{LinePlot, render_png};
-    let series_of = |rows: &[Vec<NavRow>],
-                     f: &dyn Fn(&NavRow) -> Option<f64>|
-     -> Vec<(String, Vec<(f64, f64)>)> {
+    let series_of = |p: &[PlotSeries], heading: bool| -> Vec<(String, Vec<(f64, f64)>)> {
         methods
             .iter()
-            .zip(rows)
-            .map(|(m, r)| {
-                let pts =
-                    r.iter().step_by(stride).filter_map(|x| f(x).map(|e| (x.t_s, e.to_degrees()))).collect();
-                (m.label().to_string(), pts)
-            })
+            .zip(p)
+            .map(|(m, (h, f))| (m.label().to_string(), if heading { h.clone() } else { f.clone() }))
             .collect()
     };
     let mut plots = vec![
         (
             "heading_error.png",
             LinePlot::new("Heading error vs time", "time (s)", "heading error (deg)"),
-            series_of(rows, &|r| r.heading_err_rad),
+            series_of(plot, true),
         ),
         (
             "phi_error.png",
             LinePlot::new("Angle-of-polarization error vs time", "time (s)", "phi error (deg)"),
-            series_of(rows, &|r| r.phi_err_rad),
+            series_of(plot, false),
         ),
         (
             "zenith_dop.png",
@@ -412,11 +442,11 @@ fn write_plots(
             vec![("DoP".to_string(), zenith_dop.to_vec())],
         ),
     ];
-    if let Some(cal) = cal_rows {
+    if let Some(cal) = cal_plot {
         plots.push((
             "heading_error_calibrated.png",
             LinePlot::new("Heading error vs time, after calibration", "time (s)", "heading error (deg)"),
-            series_of(cal, &|r| r.heading_err_rad),
+            series_of(cal, true),
         ));
     }
     let mut names = Vec::new();
