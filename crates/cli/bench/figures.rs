@@ -1,0 +1,389 @@
+//! The workloads of `skypol bench`: one function per group, each handing its figures to `out`.
+//!
+//! Inputs are deterministic: directions and noise come from `skypol_sim::seed::splitmix64`
+//! hashes of fixed seeds (they only need to be spread out, not statistically perfect).
+
+use std::convert::Infallible;
+
+use anyhow::Context;
+use rayon::prelude::*;
+use skypol_calib::synth::{ideal_data, table2_truth, turntable_rad};
+use skypol_calib::{CalibConfig, CalibData, calibrate, paper_nominal_rad};
+use skypol_polar::{DVec3, LightField, SpectralBands, StokesBatch};
+use skypol_render::{MapHeader, Preview, encode_exr, encode_png, render_sky_map};
+use skypol_sim::Scenario;
+use skypol_sim::run::{Prepared, prepare};
+use skypol_sim::seed::splitmix64;
+use skypol_sim::simulate::{SimInput, for_each_block};
+use skypol_sky::{
+    BerrySky, CloudLayer, CloudParams, NeutralPointSeparation, RayleighSky, Site, SkyParams, SunPosition,
+};
+use skypol_solver::{LsSolver, Solution, SolveFlags, model_voltages, paper_units, solve_wls};
+
+use super::{Figure, Measured, Plan, Sense, timed};
+
+/// Directions per `eval_batch` call.
+pub const SKY_BATCH: usize = 4096;
+/// Batches in the pool of directions (cycled through; 8 MB of directions).
+const SKY_POOL_BATCHES: usize = 64;
+/// Samples in the solver's input pool.
+const SOLVER_SAMPLES: usize = 1_000_000;
+/// Samples per parallel chunk of the LS solver.
+const SOLVER_CHUNK: usize = 16_384;
+/// Simulated duration the sensor scenarios are prepared for, s (the sun track covers it).
+const SENSOR_MAX_DURATION_S: f64 = 7200.0;
+
+/// A uniform draw in `[0, 1)` from `(seed, i)`.
+pub fn unit_uniform(seed: u64, i: u64) -> f64 {
+    (splitmix64(seed ^ splitmix64(i)) >> 11) as f64 * (1.0 / (1u64 << 53) as f64)
+}
+
+/// A standard normal draw from `(seed, i)` (Box-Muller).
+pub fn std_normal(seed: u64, i: u64) -> f64 {
+    let u1 = unit_uniform(seed, 2 * i).max(1e-300);
+    let u2 = unit_uniform(seed, 2 * i + 1);
+    (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos()
+}
+
+/// `n` directions uniform in solid angle over the upper hemisphere (z = cos theta uniform).
+pub fn hemisphere(n: usize, seed: u64) -> Vec<DVec3> {
+    (0..n as u64)
+        .map(|i| {
+            let z = 1e-6 + (1.0 - 1e-6) * unit_uniform(seed, 2 * i);
+            let phi = std::f64::consts::TAU * unit_uniform(seed, 2 * i + 1);
+            let r = (1.0 - z * z).sqrt();
+            DVec3::new(r * phi.sin(), r * phi.cos(), z)
+        })
+        .collect()
+}
+
+fn site() -> anyhow::Result<Site> {
+    Site::with_standard_atmosphere(28.2f64.to_radians(), 112.9f64.to_radians(), 50.0).context("bench site")
+}
+
+fn sun() -> anyhow::Result<SunPosition> {
+    SunPosition::new(40f64.to_radians(), 135f64.to_radians()).context("bench sun")
+}
+
+fn bands(n: usize) -> anyhow::Result<SpectralBands> {
+    if n == 1 {
+        SpectralBands::single(450.0).context("bench band")
+    } else {
+        SpectralBands::uniform(400.0, 950.0, n).context("bench bands")
+    }
+}
+
+fn rayleigh(n_bands: usize) -> anyhow::Result<RayleighSky> {
+    RayleighSky::new(site()?, sun()?.into(), bands(n_bands)?, SkyParams::default()).context("bench sky")
+}
+
+fn berry(n_bands: usize) -> anyhow::Result<BerrySky> {
+    BerrySky::new(
+        site()?,
+        sun()?.into(),
+        bands(n_bands)?,
+        SkyParams::default(),
+        NeutralPointSeparation::Pan2023,
+    )
+    .context("bench Berry sky")
+}
+
+fn clouds(inner: RayleighSky) -> anyhow::Result<CloudLayer<RayleighSky>> {
+    CloudLayer::new(inner, sun()?.into(), CloudParams::default()).context("bench clouds")
+}
+
+/// A sky figure: name, description, the model, the target.
+type SkyCase = (&'static str, String, Box<dyn LightField>, Option<f64>);
+
+/// Directions per second of `field` through `eval_batch` over rayon.
+pub fn sky_rate(plan: &Plan, field: &dyn LightField, pool: &[DVec3]) -> Measured {
+    let pool_batches = pool.len() / SKY_BATCH;
+    plan.rate(4, u64::MAX, |n_batches| {
+        (0..n_batches as usize)
+            .into_par_iter()
+            .map_init(StokesBatch::default, |out, b| {
+                let start = (b % pool_batches) * SKY_BATCH;
+                field.eval_batch(0.0, &pool[start..start + SKY_BATCH], out);
+                out.s.first().map_or(0.0, |s| s.x)
+            })
+            .sum::<f64>()
+    })
+    .scaled(SKY_BATCH as f64)
+}
+
+/// The sky figures (Rayleigh 1 and 55 bands, Berry 1 band, clouds over Rayleigh 1 band; with
+/// `scaling` also Rayleigh 11 bands and Berry / clouds at 55 bands).
+pub fn sky(plan: &Plan, scaling: bool, out: &mut dyn FnMut(Figure)) -> anyhow::Result<()> {
+    let pool = hemisphere(SKY_BATCH * SKY_POOL_BATCHES, 1);
+    let mut models: Vec<SkyCase> = vec![
+        ("sky.rayleigh_1band", "Rayleigh sky, 1 band".into(), Box::new(rayleigh(1)?), Some(300e6)),
+        (
+            "sky.rayleigh_55band",
+            "Rayleigh sky, 55 bands (per direction)".into(),
+            Box::new(rayleigh(55)?),
+            Some(10e6),
+        ),
+        ("sky.berry_1band", "Berry sky (Pan 2023 neutral points), 1 band".into(), Box::new(berry(1)?), None),
+        (
+            "sky.clouds_1band",
+            "cloud layer (cover 0.4) over Rayleigh, 1 band".into(),
+            Box::new(clouds(rayleigh(1)?)?),
+            None,
+        ),
+    ];
+    if scaling {
+        models.push((
+            "sky.rayleigh_11band",
+            "Rayleigh sky, 11 bands (per direction)".into(),
+            Box::new(rayleigh(11)?),
+            None,
+        ));
+        models.push((
+            "sky.berry_55band",
+            "Berry sky, 55 bands (per direction)".into(),
+            Box::new(berry(55)?),
+            None,
+        ));
+        models.push((
+            "sky.clouds_55band",
+            "cloud layer over Rayleigh, 55 bands (per direction)".into(),
+            Box::new(clouds(rayleigh(55)?)?),
+            None,
+        ));
+    }
+    for (name, what, field, target) in models {
+        let measured = sky_rate(plan, field.as_ref(), &pool);
+        out(Figure { name: name.into(), what, unit: "evals/s", sense: Sense::Rate, measured, target });
+    }
+    Ok(())
+}
+
+/// The default scenario (`polns-xian2014`) with `quadrature_rays = q`.
+pub fn sensor_scenario(q: usize) -> anyhow::Result<Scenario> {
+    let mut s = Scenario::parse(skypol_sim::scenario::DEFAULT_SCENARIO_TOML, "default scenario")?;
+    s.sensor.quadrature_rays = Some(q);
+    Ok(s)
+}
+
+/// Prepares `scenario` for up to [`SENSOR_MAX_DURATION_S`] of simulated time.
+pub fn prepare_sensor(scenario: &Scenario) -> anyhow::Result<Prepared> {
+    let mut s = scenario.clone();
+    s.sampling.duration_s = SENSOR_MAX_DURATION_S;
+    Ok(prepare(&s, "bench", None)?)
+}
+
+/// Runs the first `n` samples of `p` (nothing is written); returns the sum of the first voltage
+/// of every sample.
+pub fn simulate_n(p: &Prepared, n: u64) -> f64 {
+    let mut sampling = p.sampling;
+    sampling.n_samples = n.min(p.sampling.n_samples);
+    let input = SimInput {
+        sensor: &p.sensor,
+        light: p.light.as_ref(),
+        sun: Some(&p.sun),
+        motion: &p.motion,
+        sampling,
+        t0_unix_s: p.t0_unix_s,
+    };
+    let mut keep = 0.0;
+    let _ = for_each_block(
+        &input,
+        |r| r.sample.volts_v.first().copied().unwrap_or(0.0),
+        |_, v: Vec<f64>| -> Result<(), Infallible> {
+            keep += v.first().copied().unwrap_or(0.0);
+            Ok(())
+        },
+    );
+    keep
+}
+
+/// Simulated seconds per wall second of `p`, with the work sized by `plan` (from `n0` samples).
+pub fn sensor_rate(plan: &Plan, p: &Prepared, n0: u64) -> Measured {
+    plan.rate(n0, p.sampling.n_samples, |n| simulate_n(p, n)).scaled(1.0 / p.sampling.rate_hz)
+}
+
+/// The sensor figures: the default scenario at Q = 64 and 256.
+pub fn sensor(plan: &Plan, out: &mut dyn FnMut(Figure)) -> anyhow::Result<()> {
+    for (q, target) in [(64, None), (256, Some(2000.0))] {
+        let p = prepare_sensor(&sensor_scenario(q)?)?;
+        let measured = sensor_rate(plan, &p, if plan.quick { 64 } else { 512 });
+        out(Figure {
+            name: format!("sensor.q{q}"),
+            what: format!("polns-xian2014, default scenario (3 units, 8 bands), Q = {q} rays"),
+            unit: "x realtime",
+            sense: Sense::Rate,
+            measured,
+            target,
+        });
+    }
+    Ok(())
+}
+
+/// Row-major voltages of `n` samples of the paper's three units (a sweep of angles and degrees
+/// with a small offset pattern, as in the solver's criterion bench).
+pub fn solver_voltages(n: usize) -> Vec<f64> {
+    let units = paper_units();
+    let mut volts = Vec::with_capacity(n * units.len());
+    for k in 0..n {
+        let phi = (k as f64 * 0.618_034).rem_euclid(std::f64::consts::PI);
+        let d = 0.2 + 0.7 * ((k as f64 * 0.414_213).fract());
+        for (i, v) in model_voltages(phi, d, &units).into_iter().enumerate() {
+            volts.push(v + 1e-3 * (((k * 3 + i) % 7) as f64 - 3.0));
+        }
+    }
+    volts
+}
+
+/// The solver figures: LS (batch API, chunks over rayon) and WLS solves per second.
+pub fn solver(plan: &Plan, out: &mut dyn FnMut(Figure)) -> anyhow::Result<()> {
+    let units = paper_units();
+    let ls = LsSolver::new(&units).context("paper units")?;
+    let volts = solver_voltages(SOLVER_SAMPLES);
+    let mut sols = vec![Solution::invalid(SolveFlags::GOOD); SOLVER_SAMPLES];
+    // Check once that the input is solvable (a failure here is a bug, not a timing).
+    ls.solve_batch(&volts, &mut sols).context("LS batch")?;
+    let measured = plan
+        .rate(1, u64::MAX, |passes| {
+            for _ in 0..passes {
+                sols.par_chunks_mut(SOLVER_CHUNK).zip(volts.par_chunks(SOLVER_CHUNK * 3)).for_each(
+                    |(o, v)| {
+                        let _ = ls.solve_batch(v, o);
+                    },
+                );
+            }
+            sols[SOLVER_SAMPLES / 2].phi_rad
+        })
+        .scaled(SOLVER_SAMPLES as f64);
+    out(Figure {
+        name: "solver.ls".into(),
+        what: "LsSolver::solve_batch, 3 units, 1 M samples in chunks of 16384 over rayon".into(),
+        unit: "solves/s",
+        sense: Sense::Rate,
+        measured,
+        target: Some(50e6),
+    });
+    solve_wls(&volts[..3], &units, None).context("WLS")?;
+    let measured = plan.rate(10_000, u64::MAX, |n| {
+        (0..n as usize)
+            .into_par_iter()
+            .map(|k| {
+                let i = (k % SOLVER_SAMPLES) * 3;
+                solve_wls(&volts[i..i + 3], &units, None).map_or(0.0, |s| s.phi_rad)
+            })
+            .sum::<f64>()
+    });
+    out(Figure {
+        name: "solver.wls".into(),
+        what: "solve_wls per sample (3 units, equal noise), in parallel over rayon".into(),
+        unit: "solves/s",
+        sense: Sense::Rate,
+        measured,
+        target: None,
+    });
+    Ok(())
+}
+
+/// `n` synthetic turntable measurements: 20 positions 9.2072 deg apart, Table 2 truth, d = 0.7,
+/// 1 mV noise.
+pub fn calib_data(n: usize) -> CalibData {
+    let positions = 20;
+    let pos = turntable_rad(positions, 9.2072f64.to_radians());
+    let mut i = 0u64;
+    let mut draw = || {
+        i += 1;
+        std_normal(7, i)
+    };
+    ideal_data(&paper_nominal_rad(), &table2_truth(), 0.7, &pos, n / positions, 1e-3, &mut draw)
+}
+
+/// The calibration figures: wall time of one Gauss-Newton calibration of 200 and 20 000 measurements.
+pub fn calib(plan: &Plan, out: &mut dyn FnMut(Figure)) -> anyhow::Result<()> {
+    let nominal = paper_nominal_rad();
+    let cfg = CalibConfig::default();
+    for (n, target) in [(200usize, Some(1e-3)), (20_000, None)] {
+        let data = calib_data(n);
+        let first =
+            calibrate(&data, &nominal, &cfg).with_context(|| format!("calibrating {n} measurements"))?;
+        let iterations = first.history.len();
+        let measured =
+            plan.wall_time(|| calibrate(&data, &nominal, &cfg).map_or(0.0, |c| c.last().indicator));
+        out(Figure {
+            name: format!("calib.n{n}"),
+            what: format!("calibrate (Gauss-Newton, {iterations} iterations), {n} measurements, 3 units"),
+            unit: "s",
+            sense: Sense::Time,
+            measured,
+            target,
+        });
+    }
+    Ok(())
+}
+
+/// The render figures: map, EXR, the three PNG previews and their total, each repetition one
+/// full render of the default scenario's sky (as `skypol render` does, without writing files).
+pub fn render(plan: &Plan, out: &mut dyn FnMut(Figure)) -> anyhow::Result<()> {
+    let size = if plan.quick { 512 } else { 2048 };
+    let p = prepare(
+        &Scenario::parse(skypol_sim::scenario::DEFAULT_SCENARIO_TOML, "default scenario")?,
+        "bench",
+        None,
+    )?;
+    let header = MapHeader { model: "rayleigh (bench)".into(), ..MapHeader::default() };
+    let mut stages: [Measured; 4] = Default::default();
+    for rep in 0..=plan.reps {
+        let mut map = None;
+        let mut exr_bytes = 0;
+        let mut png_bytes = 0;
+        let mut err = None;
+        let (total_s, total_u) = timed(|| {
+            let m = timed(|| {
+                map = Some(render_sky_map(p.light.as_ref(), p.t0_unix_s, size));
+                0.0
+            });
+            let Some(map) = map.as_ref() else { return 0.0 };
+            let e = timed(|| {
+                match encode_exr(map, &header) {
+                    Ok(b) => exr_bytes = b.len(),
+                    Err(e) => err = Some(e),
+                }
+                0.0
+            });
+            let g = timed(|| {
+                for pv in [Preview::Radiance, Preview::Dop, Preview::Aop] {
+                    match encode_png(map, pv) {
+                        Ok(b) => png_bytes += b.len(),
+                        Err(e) => err = Some(e),
+                    }
+                }
+                0.0
+            });
+            if rep > 0 {
+                // Repetition 0 warms up (page faults of the first allocation, the thread pool).
+                for (st, (t, u)) in stages.iter_mut().zip([m, e, g]) {
+                    st.values.push(t);
+                    st.cpu_util.push(u);
+                }
+            }
+            (exr_bytes + png_bytes) as f64
+        });
+        if let Some(e) = err {
+            return Err(e).context("render bench");
+        }
+        if rep > 0 {
+            stages[3].values.push(total_s);
+            stages[3].cpu_util.push(total_u);
+        }
+    }
+    let [map_s, exr_s, png_s, total_s] = stages;
+    let px = format!("{size}x{size}");
+    let bands = p.light.bands().len();
+    for (name, what, measured, target) in [
+        ("render.map", format!("render_sky_map {px}, default sky (Rayleigh, {bands} bands)"), map_s, None),
+        ("render.exr", format!("encode_exr {px}, 5 f32 channels"), exr_s, None),
+        ("render.png", format!("encode_png {px} x 3 (radiance, DoP, AoP), sequential"), png_s, None),
+        ("render.total", format!("map + EXR + 3 PNG, {px}"), total_s, (!plan.quick).then_some(1.0)),
+    ] {
+        out(Figure { name: name.into(), what, unit: "s", sense: Sense::Time, measured, target });
+    }
+    Ok(())
+}
