@@ -14,6 +14,7 @@ use std::time::Instant;
 
 use anyhow::Context;
 use indicatif::{ProgressBar, ProgressStyle};
+use rayon::prelude::*;
 use skypol_render::{MapHeader, Preview, SkyMap, encode_exr, encode_png, preview_attributes};
 use skypol_sim::Scenario;
 use skypol_sim::io::{OutDirError, OutDirPolicy, prepare_out_dir, write_atomic};
@@ -298,12 +299,17 @@ pub fn run(args: Args) -> anyhow::Result<()> {
 fn write_frame(dir: &Path, map: &SkyMap, header: &MapHeader) -> anyhow::Result<(f64, f64)> {
     std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
     let t_enc = Instant::now();
-    let exr = encode_exr(map, header)?;
-    let pngs = [
-        ("radiance.png", encode_png(map, Preview::Radiance)?),
-        ("dop.png", encode_png(map, Preview::Dop)?),
-        ("aop.png", encode_png(map, Preview::Aop)?),
-    ];
+    // The EXR compresses its blocks in parallel; the PNG encoders are serial, so run them beside it.
+    let (exr, pngs) = rayon::join(
+        || encode_exr(map, header),
+        || {
+            [("radiance.png", Preview::Radiance), ("dop.png", Preview::Dop), ("aop.png", Preview::Aop)]
+                .into_par_iter()
+                .map(|(name, p)| encode_png(map, p).map(|b| (name, b)))
+                .collect::<Result<Vec<_>, _>>()
+        },
+    );
+    let (exr, pngs) = (exr?, pngs?);
     let encode_s = t_enc.elapsed().as_secs_f64();
     let t_write = Instant::now();
     let path = dir.join("sky.exr");
