@@ -4,7 +4,8 @@
 //!   derived from the master seed and `i` ([`crate::sweep`]), so its bytes do not depend on the
 //!   shard or the thread count.
 //! * `OUT/results.csv` has one row per run of this shard, sorted by run index: `run`, `seed`, the
-//!   swept values, then per method the heading and angle error figures. The rows of an unsharded
+//!   swept values, then per method the heading and angle error figures (and, with a calibration
+//!   phase, the same figures after calibration, columns `<method>_cal_...`). The rows of an unsharded
 //!   run are exactly the union of the shards' rows, so [`crate::sweep::merge_tables`] of the shard
 //!   tables is byte-identical to the unsharded table.
 //! * `--resume`: a run whose folder already has `result_row.csv` (written last, atomically) is
@@ -44,12 +45,24 @@ fn header(point_keys: &[String], methods: &[String]) -> String {
     cols.join(",")
 }
 
-fn row(index: usize, seed: u64, point: &[(String, toml::Value)], s: &RunSummary) -> String {
+fn row(
+    index: usize,
+    seed: u64,
+    point: &[(String, toml::Value)],
+    s: &RunSummary,
+    blocks: &[(String, bool)],
+) -> String {
     let mut cells = vec![index.to_string(), seed.to_string()];
     cells.extend(point.iter().map(|(_, v)| v.to_string().replace(',', ";")));
-    for m in &s.methods {
-        let h = &m.heading_err_deg;
-        cells.extend([fmt(h.rms), fmt(h.p95_abs), fmt(h.max_abs), fmt(m.phi_err_deg.rms)]);
+    for (name, calibrated) in blocks {
+        match s.methods.iter().find(|m| &m.method == name && m.calibrated == *calibrated) {
+            Some(m) => {
+                let h = &m.heading_err_deg;
+                cells.extend([fmt(h.rms), fmt(h.p95_abs), fmt(h.max_abs), fmt(m.phi_err_deg.rms)]);
+            }
+            // A calibration that did not converge: no calibrated figures for this run.
+            None => cells.extend(std::iter::repeat_n(String::new(), METHOD_FIGURES.len())),
+        }
     }
     cells.join(",")
 }
@@ -85,15 +98,26 @@ pub fn run_sweep(
     let point_keys: Vec<String> =
         runs.first().map(|r| r.point.iter().map(|(k, _)| k.clone()).collect()).unwrap_or_default();
     let methods: Vec<String> = skypol_solver::Method::ALL.iter().map(|m| m.name().to_string()).collect();
-    let mut lines = vec![header(&point_keys, &methods)];
+    // Column blocks: every method, then (with a calibration phase) every method calibrated.
+    let mut blocks: Vec<(String, bool)> = methods.iter().map(|m| (m.clone(), false)).collect();
+    if scenario.calibration.is_some() {
+        blocks.extend(methods.iter().map(|m| (m.clone(), true)));
+    }
+    let block_names: Vec<String> =
+        blocks.iter().map(|(m, c)| if *c { format!("{m}_cal") } else { m.clone() }).collect();
+    let mut lines = vec![header(&point_keys, &block_names)];
     let mine: Vec<_> = runs.iter().filter(|r| shard.contains(r.index)).collect();
+    // (point, heading rms per method) of each run, for the plots.
+    let mut results: Vec<(Vec<(String, toml::Value)>, Vec<f64>)> = Vec::new();
     for r in &mine {
         let dir = out_dir.join("runs").join(format!("run-{:05}", r.index));
         let row_path = dir.join("result_row.csv");
         if opts.policy == OutDirPolicy::Resume
             && let Ok(text) = std::fs::read_to_string(&row_path)
         {
-            lines.push(text.trim_end().to_string());
+            let line = text.trim_end().to_string();
+            results.push((r.point.clone(), rms_of_row(&line, point_keys.len(), methods.len())));
+            lines.push(line);
             continue;
         }
         std::fs::create_dir_all(&dir)
@@ -102,7 +126,11 @@ pub fn run_sweep(
         let run_opts =
             RunOptions { policy: OutDirPolicy::Overwrite, seed: Some(r.seed), progress: opts.progress };
         let summary = run_scenario(&r.scenario, &label, &dir, &run_opts)?;
-        let line = row(r.index, r.seed, &r.point, &summary);
+        let line = row(r.index, r.seed, &r.point, &summary, &blocks);
+        results.push((
+            r.point.clone(),
+            summary.methods.iter().take(methods.len()).map(|m| m.heading_err_deg.rms).collect(),
+        ));
         write_atomic(&row_path, format!("{line}\n").as_bytes())
             .map_err(|e| RunError::Write { path: row_path.clone(), message: e.to_string() })?;
         lines.push(line);
@@ -111,5 +139,64 @@ pub fn run_sweep(
     let text = lines.join("\n") + "\n";
     write_atomic(&path, text.as_bytes())
         .map_err(|e| RunError::Write { path: path.clone(), message: e.to_string() })?;
+    if shard.n == 1 {
+        write_sweep_plots(out_dir, &point_keys, &methods, &results)?;
+    }
     Ok(SweepTable { path, n_runs: mine.len() })
+}
+
+/// The heading RMS of each method from a table row (the first figure of each method's block).
+fn rms_of_row(line: &str, n_keys: usize, n_methods: usize) -> Vec<f64> {
+    let cells: Vec<&str> = line.split(',').collect();
+    (0..n_methods)
+        .map(|m| {
+            cells.get(2 + n_keys + m * METHOD_FIGURES.len()).and_then(|c| c.parse().ok()).unwrap_or(f64::NAN)
+        })
+        .collect()
+}
+
+/// `sweep_<key>.png` for every numeric swept key: each method's heading RMS error against the
+/// key's value (mean over the runs that share the value). Only for unsharded sweeps (after a
+/// sharded sweep, `results.csv` holds the same figures).
+fn write_sweep_plots(
+    out_dir: &Path,
+    keys: &[String],
+    methods: &[String],
+    results: &[(Vec<(String, toml::Value)>, Vec<f64>)],
+) -> Result<(), RunError> {
+    use skypol_render::plot::{LinePlot, render_png};
+    for (ki, key) in keys.iter().enumerate() {
+        let x_of = |p: &[(String, toml::Value)]| match p.get(ki).map(|(_, v)| v) {
+            Some(toml::Value::Float(f)) => Some(*f),
+            Some(toml::Value::Integer(i)) => Some(*i as f64),
+            _ => None,
+        };
+        if results.iter().any(|(p, _)| x_of(p).is_none()) {
+            continue;
+        }
+        let mut plot =
+            LinePlot::new(format!("Heading error vs {key}"), key.clone(), "heading RMS error (deg)");
+        for (mi, m) in methods.iter().enumerate() {
+            let mut by_x: std::collections::BTreeMap<u64, (f64, f64, usize)> = Default::default();
+            for (p, rms) in results {
+                let x = x_of(p).unwrap_or(f64::NAN);
+                let e = by_x.entry(x.to_bits()).or_insert((x, 0.0, 0));
+                if rms[mi].is_finite() {
+                    e.1 += rms[mi];
+                    e.2 += 1;
+                }
+            }
+            let mut pts: Vec<(f64, f64)> =
+                by_x.values().filter(|(_, _, n)| *n > 0).map(|(x, s, n)| (*x, s / *n as f64)).collect();
+            pts.sort_by(|a, b| a.0.total_cmp(&b.0));
+            plot = plot.with_series(m.clone(), pts);
+        }
+        let safe: String = key.chars().map(|c| if c.is_ascii_alphanumeric() { c } else { '_' }).collect();
+        let path = out_dir.join(format!("sweep_{safe}.png"));
+        let png = render_png(&plot, 960, 540)
+            .map_err(|e| RunError::Write { path: path.clone(), message: e.to_string() })?;
+        write_atomic(&path, &png)
+            .map_err(|e| RunError::Write { path: path.clone(), message: e.to_string() })?;
+    }
+    Ok(())
 }
