@@ -357,8 +357,12 @@ impl SkyConfig {
     /// One line describing the model and its parameters (for file metadata and reports).
     pub fn describe(&self) -> String {
         let mut s = format!(
-            "{} single scattering (depolarized Rayleigh radiance), d_max={}, rho={}, albedo={}",
+            "{}: {} polarization, single-scatter depolarized Rayleigh radiance; d_max={}, rho={}, albedo={}",
             self.model.name(),
+            match self.model {
+                SkyModel::Rayleigh => "Rayleigh single-scattering",
+                SkyModel::Berry => "Berry, Dennis & Lee (2004) four-neutral-point",
+            },
             self.d_max,
             self.rho,
             self.albedo
@@ -374,7 +378,7 @@ impl SkyConfig {
                 Ok(NeutralPointSeparation::Pan2023) => "Pan et al. 2023 elevation fit".to_string(),
                 Err(_) => "invalid".to_string(),
             };
-            s.push_str(&format!(", Berry et al. 2004 neutral points: {np}"));
+            s.push_str(&format!("; neutral points: {np}"));
         }
         s
     }
