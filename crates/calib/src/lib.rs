@@ -18,6 +18,7 @@
 //! * Non-convergence is a [`CalibError`] carrying the iteration history, never a result.
 //! * No I/O: files (`calib.json`, CSV) live in `skypol-sim` and the CLI.
 #![deny(missing_docs)]
+#![cfg_attr(not(test), deny(clippy::unwrap_used, clippy::expect_used))]
 
 pub mod error;
 pub mod iterate;

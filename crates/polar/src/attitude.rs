@@ -61,7 +61,7 @@ mod tests {
 
     proptest! {
         #[test]
-        fn round_trip(h in 0.0f64..6.28, p in -1.5f64..1.5, r in -3.1f64..3.1) {
+        fn round_trip(h in 0.0f64..std::f64::consts::TAU, p in -1.5f64..1.5, r in -3.1f64..3.1) {
             let (h2, p2, r2) = heading_pitch_roll_of(from_heading_pitch_roll(h, p, r));
             prop_assert!((h - h2).abs() < 1e-9);
             prop_assert!((p - p2).abs() < 1e-9);

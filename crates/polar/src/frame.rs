@@ -73,7 +73,7 @@ mod tests {
 
     proptest! {
         #[test]
-        fn zenith_azimuth_round_trip(z in 0.01f64..3.13, a in 0.0f64..6.28) {
+        fn zenith_azimuth_round_trip(z in 0.01f64..3.13, a in 0.0f64..std::f64::consts::TAU) {
             let (z2, a2) = zenith_azimuth_of(dir_from_zenith_azimuth(z, a));
             prop_assert!((z - z2).abs() < 1e-12);
             prop_assert!((a - a2).abs() < 1e-9);

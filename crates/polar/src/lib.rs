@@ -31,6 +31,7 @@
 //!   ([`LightField::eval_batch`]), so that everything depending only on the time (the sun) is
 //!   computed once per batch.
 #![deny(missing_docs)]
+#![cfg_attr(not(test), deny(clippy::unwrap_used, clippy::expect_used))]
 
 pub mod angle;
 pub mod attitude;

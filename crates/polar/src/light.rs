@@ -254,7 +254,7 @@ mod tests {
         let f = Constant(SpectralBands::uniform(400.0, 700.0, 3).unwrap());
         let views = [DVec3::Z, DVec3::X, DVec3::new(0.0, 0.6, 0.8)];
         let mut batch = StokesBatch::default();
-        (&f).eval_batch(0.0, &views, &mut batch);
+        <&Constant as LightField>::eval_batch(&&f, 0.0, &views, &mut batch);
         for (i, v) in views.iter().enumerate() {
             let mut s = [DVec4::ZERO; 3];
             let basis = f.eval(0.0, *v, &mut s);

@@ -275,6 +275,8 @@ impl CalibFile {
     }
 
     /// Serialises to pretty JSON.
+    // A plain struct of numbers, strings and vectors always serialises (NaN becomes null).
+    #[allow(clippy::expect_used)]
     pub fn to_json(&self) -> String {
         serde_json::to_string_pretty(self).expect("a CalibFile always serialises") + "\n"
     }

@@ -29,19 +29,24 @@ impl AtomicFile {
 
     /// Flushes, syncs and renames the temporary file to its final name.
     pub fn commit(mut self) -> io::Result<()> {
-        let writer = self.writer.take().expect("writer present until commit");
+        let writer = self.writer.take().ok_or_else(closed)?;
         let file = writer.into_inner().map_err(|e| e.into_error())?;
         file.sync_all()?;
         fs::rename(&self.tmp, &self.target)
     }
 }
 
+/// The error for a write after commit (cannot happen through the public API: `commit` consumes).
+fn closed() -> io::Error {
+    io::Error::other("atomic file already committed")
+}
+
 impl Write for AtomicFile {
     fn write(&mut self, buf: &[u8]) -> io::Result<usize> {
-        self.writer.as_mut().expect("writer present until commit").write(buf)
+        self.writer.as_mut().ok_or_else(closed)?.write(buf)
     }
     fn flush(&mut self) -> io::Result<()> {
-        self.writer.as_mut().expect("writer present until commit").flush()
+        self.writer.as_mut().ok_or_else(closed)?.flush()
     }
 }
 

@@ -6,6 +6,7 @@
 //! the sample index, so output bytes do not depend on the thread count), and writes datasets
 //! (CSV + JSON manifest) atomically (temporary name, then rename).
 #![deny(missing_docs)]
+#![cfg_attr(not(test), deny(clippy::unwrap_used, clippy::expect_used))]
 
 pub mod calibfile;
 pub mod calibration_phase;

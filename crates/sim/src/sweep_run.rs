@@ -29,6 +29,9 @@ pub struct SweepTable {
     pub n_runs: usize,
 }
 
+/// A run's design point and its heading RMS error per method (for the plots).
+type RunResult = (Vec<(String, toml::Value)>, Vec<f64>);
+
 /// Per-method figures in the table, in order.
 const METHOD_FIGURES: [&str; 4] = ["heading_rms_deg", "heading_p95_deg", "heading_max_deg", "phi_rms_deg"];
 
@@ -108,7 +111,7 @@ pub fn run_sweep(
     let mut lines = vec![header(&point_keys, &block_names)];
     let mine: Vec<_> = runs.iter().filter(|r| shard.contains(r.index)).collect();
     // (point, heading rms per method) of each run, for the plots.
-    let mut results: Vec<(Vec<(String, toml::Value)>, Vec<f64>)> = Vec::new();
+    let mut results: Vec<RunResult> = Vec::new();
     for r in &mine {
         let dir = out_dir.join("runs").join(format!("run-{:05}", r.index));
         let row_path = dir.join("result_row.csv");
@@ -162,7 +165,7 @@ fn write_sweep_plots(
     out_dir: &Path,
     keys: &[String],
     methods: &[String],
-    results: &[(Vec<(String, toml::Value)>, Vec<f64>)],
+    results: &[RunResult],
 ) -> Result<(), RunError> {
     use skypol_render::plot::{LinePlot, render_png};
     for (ki, key) in keys.iter().enumerate() {

@@ -26,6 +26,7 @@
 //! * [`LsSolver::solve_batch`] solves many samples with no allocation per solve (bench:
 //!   `cargo bench -p skypol-solver --bench solver`).
 #![deny(missing_docs)]
+#![cfg_attr(not(test), deny(clippy::unwrap_used, clippy::expect_used))]
 
 mod geometry;
 pub mod ls;

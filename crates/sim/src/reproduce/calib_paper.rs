@@ -182,7 +182,10 @@ pub fn basin(bounds_deg: &[f64], trials: usize, seed: u64) -> Vec<BasinRow> {
                 .into_par_iter()
                 .map(|t| {
                     let mut rng = rng_for(derive_seed(seed, b as u64), t as u64);
+                    // The bounds are the table's own constants (finite), not user input.
+                    #[allow(clippy::expect_used)]
                     let e = Uniform::new_inclusive(-bound, bound).expect("finite bound");
+                    #[allow(clippy::expect_used)]
                     let u = Uniform::new_inclusive(-1.0, 1.0).expect("finite bound");
                     let mut p = table2_truth();
                     for (i, pair) in p.eps_rad.iter_mut().enumerate() {

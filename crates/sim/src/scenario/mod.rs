@@ -97,6 +97,8 @@ impl Scenario {
     }
 
     /// The embedded default scenario.
+    // The embedded file is not user input; `default_scenario_parses` tests it.
+    #[allow(clippy::expect_used)]
     pub fn default_scenario() -> Self {
         Self::parse(DEFAULT_SCENARIO_TOML, DEFAULT_SCENARIO_NAME)
             .expect("the embedded default scenario parses (tested)")
