@@ -57,12 +57,56 @@ pub struct Scenario {
     pub sweep: Option<sweep::SweepConfig>,
 }
 
+/// The closest of the names that a toml "unknown field `x`, expected one of `a`, `b`" message
+/// lists, when it is close enough to be a typo (edit distance at most a third of its length).
+fn suggestion(message: &str, written: &str) -> Option<String> {
+    let (_, expected) = message.split_once("expected")?;
+    let names: Vec<&str> = expected.split('`').skip(1).step_by(2).collect();
+    let best = names.iter().min_by_key(|n| edit_distance(n, written))?;
+    let d = edit_distance(best, written);
+    (d > 0 && d * 3 <= written.len().max(3)).then(|| best.to_string())
+}
+
+/// Levenshtein distance between two short strings.
+fn edit_distance(a: &str, b: &str) -> usize {
+    let b: Vec<char> = b.chars().collect();
+    let mut prev: Vec<usize> = (0..=b.len()).collect();
+    for (i, ca) in a.chars().enumerate() {
+        let mut cur = vec![i + 1; b.len() + 1];
+        for (j, cb) in b.iter().enumerate() {
+            cur[j + 1] = (prev[j] + usize::from(ca != *cb)).min(prev[j + 1] + 1).min(cur[j] + 1);
+        }
+        prev = cur;
+    }
+    prev[b.len()]
+}
+
 impl Scenario {
     /// Parses scenario TOML; `source` names the file in error messages.
     pub fn parse(text: &str, source: &str) -> Result<Self, InputError> {
         toml::from_str(text).map_err(|e| {
-            let key = e.span().map(|s| format!("bytes {}..{}", s.start, s.end)).unwrap_or_default();
-            InputError::new(source, key, "(see message)", e.message().to_string())
+            let Some(span) = e.span() else {
+                return InputError::new(source, "(file)", "(see message)", e.message().to_string());
+            };
+            let start = span.start.min(text.len());
+            let line = text[..start].matches('\n').count() + 1;
+            let column = start - text[..start].rfind('\n').map_or(0, |i| i + 1) + 1;
+            let section = text[..start]
+                .lines()
+                .rev()
+                .find_map(|l| {
+                    let t = l.trim();
+                    (t.starts_with('[') && t.ends_with(']'))
+                        .then(|| t.trim_matches(['[', ']']).trim().to_string())
+                })
+                .unwrap_or_default();
+            let written = text.get(span.clone()).unwrap_or("").trim().to_string();
+            let key = if section.is_empty() { written.clone() } else { format!("{section}.{written}") };
+            let mut allowed = e.message().trim().to_string();
+            if let Some(s) = suggestion(&allowed, written.trim_matches('"')) {
+                allowed.push_str(&format!("; did you mean `{s}`?"));
+            }
+            InputError::new(format!("{source}:{line}:{column}"), key, written, allowed)
         })
     }
 
@@ -155,8 +199,11 @@ mod tests {
 
     #[test]
     fn unknown_keys_are_rejected() {
-        let err = Scenario::parse("[site]\nlatitud_deg = 3\n", "x.toml").unwrap_err();
-        assert_eq!(err.source, "x.toml");
-        assert!(err.allowed.contains("latitud_deg"), "{err}");
+        let err = Scenario::parse("title = \"t\"\n[site]\nlatitud_deg = 3\n", "x.toml").unwrap_err();
+        assert_eq!(err.source, "x.toml:3:1", "{err}");
+        assert_eq!(err.key, "site.latitud_deg", "{err}");
+        assert!(err.allowed.contains("did you mean `latitude_deg`?"), "{err}");
+        let far = Scenario::parse("[site]\nzzzzzzzz = 3\n", "x.toml").unwrap_err();
+        assert!(!far.allowed.contains("did you mean"), "{far}");
     }
 }
