@@ -65,7 +65,7 @@ impl DividedExp {
     }
 
     /// E(a, b) for `b >= 0`.
-    #[inline]
+    #[inline(always)]
     pub fn eval(&self, b: f64) -> f64 {
         let x = b - self.a;
         if x.abs() < SERIES_BELOW {

@@ -98,13 +98,13 @@ impl RayleighSky {
         self.params.d_max * self.rad.phase.dop(cos_gamma)
     }
 
-    /// One direction. `band_e(b, inv_mu)` returns E(tau_b / mu0, tau_b / mu) for band b.
+    /// The band-independent part of one direction: its meridian basis and, when the sky is lit
+    /// there, `(ang, s1, s2, inv_mu)` with S_b = g_b (ang, s1, s2) and g_b = amp_b E_b / mu.
     #[inline(always)]
-    fn kernel(&self, sun: DVec3, v: DVec3, out: &mut [DVec4], band_e: impl Fn(usize, f64) -> f64) -> DVec3 {
+    fn geometry(&self, sun: DVec3, v: DVec3) -> (DVec3, Option<[f64; 4]>) {
         let vz = v.z;
         if !(vz > 0.0 && sun.z > 0.0) {
-            out.fill(DVec4::ZERO);
-            return meridian_basis(v);
+            return (meridian_basis(v), None);
         }
         let c = sun.dot(v);
         let q = v.x * v.x + v.y * v.y;
@@ -123,11 +123,7 @@ impl RayleighSky {
         let s2 = pol * 2.0 * e_m * e_y;
         let ang = 1.0 + f * c * c;
         let inv_mu = 1.0 / vz;
-        for (b, o) in out.iter_mut().enumerate() {
-            let g = self.rad.amp[b] * inv_mu * band_e(b, inv_mu);
-            *o = DVec4::new(g * ang, g * s1, g * s2, 0.0);
-        }
-        basis
+        (basis, Some([ang, s1, s2, inv_mu]))
     }
 }
 
@@ -138,9 +134,18 @@ impl LightField for RayleighSky {
 
     fn eval(&self, t_unix_s: f64, view_world: DVec3, s_out: &mut [DVec4]) -> DVec3 {
         let sun = self.sun.dir_at(t_unix_s);
-        let mu0 = sun.z;
-        let tau = &self.rad.tau;
-        self.kernel(sun, view_world, s_out, |b, inv_mu| DividedExp::new(tau[b] / mu0).eval(tau[b] * inv_mu))
+        let (basis, geom) = self.geometry(sun, view_world);
+        match geom {
+            Some([ang, s1, s2, inv_mu]) => {
+                let mu0 = sun.z;
+                for ((o, amp), tau) in s_out.iter_mut().zip(&self.rad.amp).zip(&self.rad.tau) {
+                    let g = amp * inv_mu * DividedExp::new(tau / mu0).eval(tau * inv_mu);
+                    *o = DVec4::new(g * ang, g * s1, g * s2, 0.0);
+                }
+            }
+            None => s_out.fill(DVec4::ZERO),
+        }
+        basis
     }
 
     fn eval_batch(&self, t_unix_s: f64, views_world: &[DVec3], out: &mut StokesBatch) {
@@ -149,13 +154,22 @@ impl LightField for RayleighSky {
         let sun = self.sun.dir_at(t_unix_s);
         let mut prepared = Vec::with_capacity(nb);
         if sun.z > 0.0 {
-            self.rad.prepare(sun.z, &mut prepared);
+            self.rad.prepare_bands(sun.z, &mut prepared);
         }
-        let tau = &self.rad.tau;
-        let prepared = &prepared;
+        let prepared = &prepared[..];
         for ((v, basis), s) in views_world.iter().zip(out.basis_x.iter_mut()).zip(out.s.chunks_exact_mut(nb))
         {
-            *basis = self.kernel(sun, *v, s, |b, inv_mu| prepared[b].eval(tau[b] * inv_mu));
+            let (b, geom) = self.geometry(sun, *v);
+            *basis = b;
+            match geom {
+                Some([ang, s1, s2, inv_mu]) => {
+                    for (o, pb) in s.iter_mut().zip(prepared) {
+                        let g = pb.amp * inv_mu * pb.e.eval(pb.tau * inv_mu);
+                        *o = DVec4::new(g * ang, g * s1, g * s2, 0.0);
+                    }
+                }
+                None => s.fill(DVec4::ZERO),
+            }
         }
     }
 }
