@@ -356,26 +356,28 @@ impl Sensor {
         e.attitude = attitude;
         let n = r.len();
         let nb = ws.batch.n_bands;
+        let basis_x = &ws.batch.basis_x[..n];
         e.basis_x.clear();
+        e.basis_x.extend_from_slice(basis_x);
+        // Propagation k = -view; second basis axis y = k x x.
         e.basis_y.clear();
-        e.a.clear();
-        e.b1.clear();
-        e.b2.clear();
-        for i in 0..n {
-            let x = ws.batch.basis_x[i];
-            // Propagation k = -view; second basis axis y = k x x.
-            e.basis_x.push(x);
-            e.basis_y.push((-ws.views[i]).cross(x));
-            let s = &ws.batch.s[i * nb..(i + 1) * nb];
+        e.basis_y.extend(ws.views.iter().zip(basis_x).map(|(v, x)| (-*v).cross(*x)));
+        e.a.resize(n, 0.0);
+        e.b1.resize(n, 0.0);
+        e.b2.resize(n, 0.0);
+        let (c0, c1) = (&ws.c0[..nb], &ws.c1[..nb]);
+        for (((s, a_out), b1_out), b2_out) in
+            ws.batch.s.chunks_exact(nb).zip(e.a.iter_mut()).zip(e.b1.iter_mut()).zip(e.b2.iter_mut())
+        {
             let (mut a, mut b1, mut b2) = (0.0, 0.0, 0.0);
-            for (b, sb) in s.iter().enumerate() {
-                a += ws.c0[b] * sb.x;
-                b1 += ws.c1[b] * sb.y;
-                b2 += ws.c1[b] * sb.z;
+            for ((sb, c0b), c1b) in s.iter().zip(c0).zip(c1) {
+                a += c0b * sb.x;
+                b1 += c1b * sb.y;
+                b2 += c1b * sb.z;
             }
-            e.a.push(a);
-            e.b1.push(b1);
-            e.b2.push(b2);
+            *a_out = a;
+            *b1_out = b1;
+            *b2_out = b2;
         }
         k
     }
@@ -437,17 +439,21 @@ impl Sensor {
                 let axis = q * self.axes_body[i][j];
                 let power: f64 = w
                     .iter()
-                    .enumerate()
-                    .map(|(r, wr)| {
-                        let ax = axis.dot(e.basis_x[r]);
-                        let ay = axis.dot(e.basis_y[r]);
+                    .zip(&e.basis_x)
+                    .zip(&e.basis_y)
+                    .zip(&e.a)
+                    .zip(&e.b1)
+                    .zip(&e.b2)
+                    .map(|(((((wr, bx), by), ea), eb1), eb2)| {
+                        let ax = axis.dot(*bx);
+                        let ay = axis.dot(*by);
                         let n2 = ax * ax + ay * ay;
                         let (c2, s2) = if n2 > 0.0 {
                             ((ax * ax - ay * ay) / n2, 2.0 * ax * ay / n2)
                         } else {
                             (0.0, 0.0)
                         };
-                        wr * (e.a[r] + c2 * e.b1[r] + s2 * e.b2[r])
+                        wr * (ea + c2 * eb1 + s2 * eb2)
                     })
                     .sum();
                 let mut current = unit.gain[j] * pd.area_m2 * power + pd.dark_current_a;
