@@ -25,7 +25,7 @@ const MAX_REPS: usize = 1000;
 
 /// Arguments of `skypol bench`.
 #[derive(clap::Args, Debug)]
-#[command(long_about = "Measure the throughput of the sky, sensor, solver, calibration and render \
+#[command(after_long_help = "Measure the throughput of the sky, sensor, solver, calibration and render \
 stages on this machine with all threads (rayon), and print a table: figure, median value, unit, \
 spread (min..max over the repetitions and the median absolute deviation in % of the median), \
 and the project's target (issue 7) where one exists.\n\n\
@@ -35,7 +35,7 @@ upper-hemisphere directions over rayon: Rayleigh 1 band (450 nm) and 55 bands (4
 evaluation = one direction with all 55 spectral Stokes vectors), Berry 1 band, a cloud layer \
 (cover 0.4) over Rayleigh 1 band.\n  \
 sensor.*    simulated seconds per wall second (x real time) for the default scenario (preset \
-polns-xian2014, 3 units, 8 bands, 10 Hz) at Q = 64 and 256 quadrature rays per field of view, \
+polns-xian2014, 3 units, 8 bands, scattered clouds, 10 Hz) at Q = 64 and 256 quadrature rays per field of view, \
 through skypol_sim::simulate::for_each_block (no output written).\n  \
 solver.*    least-squares solves per second (LsSolver::solve_batch, 1 M samples in chunks over \
 rayon) and weighted least squares (solve_wls per sample, in parallel).\n  \
@@ -44,7 +44,9 @@ measurements (Table 2 truth, 1 mV noise).\n  \
 render.*    wall time of a 2048x2048 map of the default sky, its five-channel EXR and the three PNG \
 previews (512x512 with --quick).\n\n\
 --scaling adds figures for the cost model of docs/PERFORMANCE.md: sky at 11 bands, the sensor at \
-Q = 16, with 1/11/55 bands, with 6/12 units and at two run lengths.\n\n\
+Q = 16, without clouds, with 1/11/55 bands, with 6/12 units and at two run lengths.\n\n\
+Columns cpu% and per CPU-second: the CPU time this process got during the repetitions (summed over its threads, /proc/self/task/*/schedstat) over wall time x rayon threads, and the figure per CPU-second (a rate) or in CPU-seconds per call (a time): on a machine shared with other work the wall-clock figure falls with cpu% while the per-CPU-second figure stays (roughly) put. Threads that a stage starts and ends within a repetition (the EXR encoder's) are not counted.\n\n\
+--figure NAMES measures only the figures whose name contains one of NAMES (e.g. for a profiler: valgrind --tool=callgrind --toggle-collect='*RayleighSky*eval_batch*' skypol bench --quick --threads 1 --figure sky.rayleigh_1band --json f.json, then Ir / total_work of f.json).\n\n\
 A default run takes about 1-2 minutes on 2 cores, --quick about 10-20 s. Progress goes to stderr. \
 Timing on a shared machine is noisy: compare medians, and look at the MAD.\n\n\
 Examples:\n  skypol bench\n  skypol bench --quick --json /tmp/bench.json\n  \
@@ -62,6 +64,10 @@ pub struct Args {
     /// Only these groups, comma-separated: sky, sensor, solver, calib, render.
     #[arg(long, value_enum, value_delimiter = ',', value_name = "GROUPS")]
     pub only: Vec<Group>,
+    /// Only the figures whose name contains one of these, comma-separated (e.g.
+    /// sky.rayleigh_1band, or q256); combines with --only and --scaling.
+    #[arg(long, value_delimiter = ',', value_name = "NAMES")]
+    pub figure: Vec<String>,
     /// Also measure the scaling figures (Q, bands, units, run length).
     #[arg(long)]
     pub scaling: bool,
@@ -170,6 +176,9 @@ impl Figure {
 
     /// True when the median meets the target (`None` without a target).
     pub fn meets_target(&self) -> Option<bool> {
+        if self.measured.values.is_empty() {
+            return None;
+        }
         let m = stats(&self.measured.values).median;
         self.target.map(|t| match self.sense {
             Sense::Rate => m >= t,
@@ -179,7 +188,7 @@ impl Figure {
 }
 
 /// How long and how often to measure.
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Debug)]
 pub struct Plan {
     /// Timed repetitions per figure.
     pub reps: usize,
@@ -187,9 +196,16 @@ pub struct Plan {
     pub min_rep_s: f64,
     /// Short run.
     pub quick: bool,
+    /// Measure only figures whose name contains one of these (all when empty).
+    pub figures: Vec<String>,
 }
 
 impl Plan {
+    /// True when figure `name` is selected (`--figure`).
+    pub fn wants(&self, name: &str) -> bool {
+        self.figures.is_empty() || self.figures.iter().any(|f| name.contains(f.as_str()))
+    }
+
     /// Measures a throughput: `work(n)` does `n` units of work (and returns a value that is kept
     /// alive so the work cannot be optimised away). `n` starts at `n0` and grows until one call
     /// lasts `min_rep_s` (or reaches `n_max`), then `reps` calls are timed; the values are units
@@ -197,17 +213,20 @@ impl Plan {
     pub fn rate(&self, n0: u64, n_max: u64, mut work: impl FnMut(u64) -> f64) -> Measured {
         let n_max = n_max.clamp(1, 1 << 40);
         let mut n = n0.clamp(1, n_max);
+        let mut m = Measured::default();
         loop {
             let t = time_s(|| work(n));
+            m.total_work += n as f64;
             if t >= self.min_rep_s || n >= n_max {
                 break;
             }
             let grow = (1.3 * self.min_rep_s / t.max(1e-9)).ceil().clamp(2.0, 64.0) as u64;
             n = n.saturating_mul(grow).min(n_max);
         }
-        let mut m = Measured::default();
         for _ in 0..self.reps {
             let (wall_s, util) = timed(|| work(n));
+            m.total_work += n as f64;
+            m.work_per_rep = n as f64;
             m.values.push(n as f64 / wall_s);
             m.cpu_util.push(util);
         }
@@ -225,6 +244,7 @@ impl Plan {
             keep
         });
         m.values.iter_mut().for_each(|r| *r = 1.0 / *r);
+        // The work is counted in calls of `work`.
         m
     }
 }
@@ -239,12 +259,20 @@ pub struct Measured {
     /// means other processes took the cores (or the stage is serial; idle rayon workers spin
     /// briefly before sleeping, which counts too).
     pub cpu_util: Vec<f64>,
+    /// Work of one timed repetition, in the figure's unit times seconds for a rate (directions,
+    /// solves, simulated seconds), in calls for a time.
+    pub work_per_rep: f64,
+    /// Work done in all, the sizing runs included (to normalise instruction counts from
+    /// `valgrind --tool=callgrind --toggle-collect=...`).
+    pub total_work: f64,
 }
 
 impl Measured {
     /// The values multiplied by `k` (e.g. batches/s to directions/s).
     pub fn scaled(mut self, k: f64) -> Self {
         self.values.iter_mut().for_each(|v| *v *= k);
+        self.work_per_rep *= k;
+        self.total_work *= k;
         self
     }
 }
@@ -405,6 +433,8 @@ pub fn to_json(
                 "mad": s.mad,
                 "values": f.measured.values,
                 "cpu_util": util,
+                "work_per_rep": f.measured.work_per_rep,
+                "total_work": f.measured.total_work,
                 "per_cpu_second": Some(f.per_cpu(threads)).filter(|x| x.is_finite()),
                 "target": f.target,
                 "meets_target": f.meets_target(),
@@ -436,7 +466,12 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             .build_global()
             .context("configuring rayon's thread pool")?;
     }
-    let plan = Plan { reps, min_rep_s: if args.quick { 0.04 } else { 0.25 }, quick: args.quick };
+    let plan = Plan {
+        reps,
+        min_rep_s: if args.quick { 0.04 } else { 0.25 },
+        quick: args.quick,
+        figures: args.figure.clone(),
+    };
     let want = |g: Group| args.only.is_empty() || args.only.contains(&g);
 
     let load_before = load_average();
@@ -526,7 +561,7 @@ mod tests {
             what: String::new(),
             unit: "s",
             sense: Sense::Time,
-            measured: Measured { values: vec![0.5, 0.7, 0.6], cpu_util: vec![1.0; 3] },
+            measured: Measured { values: vec![0.5, 0.7, 0.6], cpu_util: vec![1.0; 3], ..Measured::default() },
             target: Some(1.0),
         };
         assert_eq!(f.meets_target(), Some(true));
@@ -538,7 +573,7 @@ mod tests {
 
     #[test]
     fn rate_grows_the_work_to_the_minimum_time() {
-        let plan = Plan { reps: 2, min_rep_s: 0.002, quick: true };
+        let plan = Plan { reps: 2, min_rep_s: 0.002, quick: true, figures: Vec::new() };
         let mut sizes = Vec::new();
         let r = plan.rate(1, u64::MAX, |n| {
             sizes.push(n);

@@ -92,8 +92,44 @@ fn clouds(inner: RayleighSky) -> anyhow::Result<CloudLayer<RayleighSky>> {
     CloudLayer::new(inner, sun()?.into(), CloudParams::default()).context("bench clouds")
 }
 
-/// A sky figure: name, description, the model, the target.
-type SkyCase = (&'static str, String, Box<dyn LightField>, Option<f64>);
+/// A sky figure: name, description, how to build the model, the target.
+type SkyCase = (&'static str, &'static str, fn() -> anyhow::Result<Box<dyn LightField>>, Option<f64>);
+
+/// The sky figures of a default run, then those added by `--scaling`.
+const SKY_CASES: [SkyCase; 7] = [
+    ("sky.rayleigh_1band", "Rayleigh sky, 1 band", || Ok(Box::new(rayleigh(1)?)), Some(300e6)),
+    (
+        "sky.rayleigh_55band",
+        "Rayleigh sky, 55 bands (per direction)",
+        || Ok(Box::new(rayleigh(55)?)),
+        Some(10e6),
+    ),
+    ("sky.berry_1band", "Berry sky (Pan 2023 neutral points), 1 band", || Ok(Box::new(berry(1)?)), None),
+    (
+        "sky.clouds_1band",
+        "cloud layer (cover 0.4) over Rayleigh, 1 band",
+        || Ok(Box::new(clouds(rayleigh(1)?)?)),
+        None,
+    ),
+    ("sky.rayleigh_11band", "Rayleigh sky, 11 bands (per direction)", || Ok(Box::new(rayleigh(11)?)), None),
+    ("sky.berry_55band", "Berry sky, 55 bands (per direction)", || Ok(Box::new(berry(55)?)), None),
+    (
+        "sky.clouds_55band",
+        "cloud layer over Rayleigh, 55 bands (per direction)",
+        || Ok(Box::new(clouds(rayleigh(55)?)?)),
+        None,
+    ),
+];
+
+/// Number of [`SKY_CASES`] of a default run.
+const SKY_DEFAULT_CASES: usize = 4;
+
+thread_local! {
+    /// Each worker's output buffer, kept across calls: the figure is the steady state of a
+    /// caller that reuses its buffers (as the sensor does), not the allocator and the first-touch
+    /// zeroing of a new buffer (7 MB for 55 bands).
+    static SKY_OUT: std::cell::RefCell<StokesBatch> = std::cell::RefCell::new(StokesBatch::default());
+}
 
 /// Directions per second of `field` through `eval_batch` over rayon.
 pub fn sky_rate(plan: &Plan, field: &dyn LightField, pool: &[DVec3]) -> Measured {
@@ -101,10 +137,12 @@ pub fn sky_rate(plan: &Plan, field: &dyn LightField, pool: &[DVec3]) -> Measured
     plan.rate(4, u64::MAX, |n_batches| {
         (0..n_batches as usize)
             .into_par_iter()
-            .map_init(StokesBatch::default, |out, b| {
+            .map(|b| {
                 let start = (b % pool_batches) * SKY_BATCH;
-                field.eval_batch(0.0, &pool[start..start + SKY_BATCH], out);
-                out.s.first().map_or(0.0, |s| s.x)
+                SKY_OUT.with_borrow_mut(|out| {
+                    field.eval_batch(0.0, &pool[start..start + SKY_BATCH], out);
+                    out.s.first().map_or(0.0, |s| s.x)
+                })
             })
             .sum::<f64>()
     })
@@ -114,46 +152,23 @@ pub fn sky_rate(plan: &Plan, field: &dyn LightField, pool: &[DVec3]) -> Measured
 /// The sky figures (Rayleigh 1 and 55 bands, Berry 1 band, clouds over Rayleigh 1 band; with
 /// `scaling` also Rayleigh 11 bands and Berry / clouds at 55 bands).
 pub fn sky(plan: &Plan, scaling: bool, out: &mut dyn FnMut(Figure)) -> anyhow::Result<()> {
-    let pool = hemisphere(SKY_BATCH * SKY_POOL_BATCHES, 1);
-    let mut models: Vec<SkyCase> = vec![
-        ("sky.rayleigh_1band", "Rayleigh sky, 1 band".into(), Box::new(rayleigh(1)?), Some(300e6)),
-        (
-            "sky.rayleigh_55band",
-            "Rayleigh sky, 55 bands (per direction)".into(),
-            Box::new(rayleigh(55)?),
-            Some(10e6),
-        ),
-        ("sky.berry_1band", "Berry sky (Pan 2023 neutral points), 1 band".into(), Box::new(berry(1)?), None),
-        (
-            "sky.clouds_1band",
-            "cloud layer (cover 0.4) over Rayleigh, 1 band".into(),
-            Box::new(clouds(rayleigh(1)?)?),
-            None,
-        ),
-    ];
-    if scaling {
-        models.push((
-            "sky.rayleigh_11band",
-            "Rayleigh sky, 11 bands (per direction)".into(),
-            Box::new(rayleigh(11)?),
-            None,
-        ));
-        models.push((
-            "sky.berry_55band",
-            "Berry sky, 55 bands (per direction)".into(),
-            Box::new(berry(55)?),
-            None,
-        ));
-        models.push((
-            "sky.clouds_55band",
-            "cloud layer over Rayleigh, 55 bands (per direction)".into(),
-            Box::new(clouds(rayleigh(55)?)?),
-            None,
-        ));
+    let n = if scaling { SKY_CASES.len() } else { SKY_DEFAULT_CASES };
+    let cases: Vec<&SkyCase> = SKY_CASES[..n].iter().filter(|c| plan.wants(c.0)).collect();
+    if cases.is_empty() {
+        return Ok(());
     }
-    for (name, what, field, target) in models {
+    let pool = hemisphere(SKY_BATCH * SKY_POOL_BATCHES, 1);
+    for (name, what, build, target) in cases {
+        let field = build()?;
         let measured = sky_rate(plan, field.as_ref(), &pool);
-        out(Figure { name: name.into(), what, unit: "evals/s", sense: Sense::Rate, measured, target });
+        out(Figure {
+            name: (*name).into(),
+            what: (*what).into(),
+            unit: "evals/s",
+            sense: Sense::Rate,
+            measured,
+            target: *target,
+        });
     }
     Ok(())
 }
@@ -205,11 +220,14 @@ pub fn sensor_rate(plan: &Plan, p: &Prepared, n0: u64) -> Measured {
 /// The sensor figures: the default scenario at Q = 64 and 256.
 pub fn sensor(plan: &Plan, out: &mut dyn FnMut(Figure)) -> anyhow::Result<()> {
     for (q, target) in [(64, None), (256, Some(2000.0))] {
+        if !plan.wants(&format!("sensor.q{q}")) {
+            continue;
+        }
         let p = prepare_sensor(&sensor_scenario(q)?)?;
         let measured = sensor_rate(plan, &p, if plan.quick { 64 } else { 512 });
         out(Figure {
             name: format!("sensor.q{q}"),
-            what: format!("polns-xian2014, default scenario (3 units, 8 bands), Q = {q} rays"),
+            what: format!("polns-xian2014, default scenario (3 units, 8 bands, clouds), Q = {q} rays"),
             unit: "x realtime",
             sense: Sense::Rate,
             measured,
@@ -236,12 +254,26 @@ pub fn solver_voltages(n: usize) -> Vec<f64> {
 
 /// The solver figures: LS (batch API, chunks over rayon) and WLS solves per second.
 pub fn solver(plan: &Plan, out: &mut dyn FnMut(Figure)) -> anyhow::Result<()> {
+    if !plan.wants("solver.ls") && !plan.wants("solver.wls") {
+        return Ok(());
+    }
     let units = paper_units();
     let ls = LsSolver::new(&units).context("paper units")?;
     let volts = solver_voltages(SOLVER_SAMPLES);
     let mut sols = vec![Solution::invalid(SolveFlags::GOOD); SOLVER_SAMPLES];
     // Check once that the input is solvable (a failure here is a bug, not a timing).
     ls.solve_batch(&volts, &mut sols).context("LS batch")?;
+    solve_wls(&volts[..3], &units, None).context("WLS")?;
+    if plan.wants("solver.ls") {
+        solver_ls(plan, &ls, &volts, &mut sols, out);
+    }
+    if plan.wants("solver.wls") {
+        solver_wls(plan, &units, &volts, out);
+    }
+    Ok(())
+}
+
+fn solver_ls(plan: &Plan, ls: &LsSolver, volts: &[f64], sols: &mut [Solution], out: &mut dyn FnMut(Figure)) {
     let measured = plan
         .rate(1, u64::MAX, |passes| {
             for _ in 0..passes {
@@ -262,13 +294,15 @@ pub fn solver(plan: &Plan, out: &mut dyn FnMut(Figure)) -> anyhow::Result<()> {
         measured,
         target: Some(50e6),
     });
-    solve_wls(&volts[..3], &units, None).context("WLS")?;
+}
+
+fn solver_wls(plan: &Plan, units: &[skypol_solver::PolOpUnit], volts: &[f64], out: &mut dyn FnMut(Figure)) {
     let measured = plan.rate(10_000, u64::MAX, |n| {
         (0..n as usize)
             .into_par_iter()
             .map(|k| {
                 let i = (k % SOLVER_SAMPLES) * 3;
-                solve_wls(&volts[i..i + 3], &units, None).map_or(0.0, |s| s.phi_rad)
+                solve_wls(&volts[i..i + 3], units, None).map_or(0.0, |s| s.phi_rad)
             })
             .sum::<f64>()
     });
@@ -280,7 +314,6 @@ pub fn solver(plan: &Plan, out: &mut dyn FnMut(Figure)) -> anyhow::Result<()> {
         measured,
         target: None,
     });
-    Ok(())
 }
 
 /// `n` synthetic turntable measurements: 20 positions 9.2072 deg apart, Table 2 truth, d = 0.7,
@@ -301,6 +334,9 @@ pub fn calib(plan: &Plan, out: &mut dyn FnMut(Figure)) -> anyhow::Result<()> {
     let nominal = paper_nominal_rad();
     let cfg = CalibConfig::default();
     for (n, target) in [(200usize, Some(1e-3)), (20_000, None)] {
+        if !plan.wants(&format!("calib.n{n}")) {
+            continue;
+        }
         let data = calib_data(n);
         let first =
             calibrate(&data, &nominal, &cfg).with_context(|| format!("calibrating {n} measurements"))?;
@@ -322,6 +358,10 @@ pub fn calib(plan: &Plan, out: &mut dyn FnMut(Figure)) -> anyhow::Result<()> {
 /// The render figures: map, EXR, the three PNG previews and their total, each repetition one
 /// full render of the default scenario's sky (as `skypol render` does, without writing files).
 pub fn render(plan: &Plan, out: &mut dyn FnMut(Figure)) -> anyhow::Result<()> {
+    const NAMES: [&str; 4] = ["render.map", "render.exr", "render.png", "render.total"];
+    if !NAMES.iter().any(|n| plan.wants(n)) {
+        return Ok(());
+    }
     let size = if plan.quick { 512 } else { 2048 };
     let p = prepare(
         &Scenario::parse(skypol_sim::scenario::DEFAULT_SCENARIO_TOML, "default scenario")?,
@@ -362,6 +402,8 @@ pub fn render(plan: &Plan, out: &mut dyn FnMut(Figure)) -> anyhow::Result<()> {
                 for (st, (t, u)) in stages.iter_mut().zip([m, e, g]) {
                     st.values.push(t);
                     st.cpu_util.push(u);
+                    st.work_per_rep = 1.0;
+                    st.total_work = (plan.reps + 1) as f64;
                 }
             }
             (exr_bytes + png_bytes) as f64
@@ -372,6 +414,8 @@ pub fn render(plan: &Plan, out: &mut dyn FnMut(Figure)) -> anyhow::Result<()> {
         if rep > 0 {
             stages[3].values.push(total_s);
             stages[3].cpu_util.push(total_u);
+            stages[3].work_per_rep = 1.0;
+            stages[3].total_work = (plan.reps + 1) as f64;
         }
     }
     let [map_s, exr_s, png_s, total_s] = stages;
@@ -383,7 +427,9 @@ pub fn render(plan: &Plan, out: &mut dyn FnMut(Figure)) -> anyhow::Result<()> {
         ("render.png", format!("encode_png {px} x 3 (radiance, DoP, AoP), sequential"), png_s, None),
         ("render.total", format!("map + EXR + 3 PNG, {px}"), total_s, (!plan.quick).then_some(1.0)),
     ] {
-        out(Figure { name: name.into(), what, unit: "s", sense: Sense::Time, measured, target });
+        if plan.wants(name) {
+            out(Figure { name: name.into(), what, unit: "s", sense: Sense::Time, measured, target });
+        }
     }
     Ok(())
 }

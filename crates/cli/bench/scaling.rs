@@ -47,7 +47,25 @@ fn units_12(s: &mut skypol_sim::Scenario) {
     units(s, 12);
 }
 
-const VARIANTS: [Variant; 8] = [
+fn clear(s: &mut skypol_sim::Scenario) {
+    s.clouds = None;
+}
+
+const VARIANTS: [Variant; 10] = [
+    Variant {
+        name: "sensor.q64_clear",
+        what: "Q = 64, the default scenario without its [clouds]",
+        q: 64,
+        edit: clear,
+        fixed_n: None,
+    },
+    Variant {
+        name: "sensor.q256_clear",
+        what: "Q = 256, the default scenario without its [clouds]",
+        q: 256,
+        edit: clear,
+        fixed_n: None,
+    },
     Variant { name: "sensor.q16", what: "default scenario, Q = 16", q: 16, edit: no_edit, fixed_n: None },
     Variant {
         name: "sensor.q64_bands1",
@@ -90,13 +108,13 @@ const VARIANTS: [Variant; 8] = [
 
 /// The sensor scaling figures.
 pub fn sensor(plan: &Plan, out: &mut dyn FnMut(Figure)) -> anyhow::Result<()> {
-    for v in &VARIANTS {
+    for v in VARIANTS.iter().filter(|v| plan.wants(v.name)) {
         let mut s = sensor_scenario(v.q)?;
         (v.edit)(&mut s);
         let p = prepare_sensor(&s)?;
         let measured = match v.fixed_n {
             // min_rep_s = 0: exactly `n` samples per repetition.
-            Some(n) => sensor_rate(&Plan { min_rep_s: 0.0, ..*plan }, &p, n),
+            Some(n) => sensor_rate(&Plan { min_rep_s: 0.0, ..plan.clone() }, &p, n),
             None => sensor_rate(plan, &p, if plan.quick { 64 } else { 512 }),
         };
         out(Figure {
