@@ -259,7 +259,8 @@ fn apply(t: &mut toml::Table, m: &Mutation) {
 fn check_scenario_text(text: &str) -> Result<(), TestCaseError> {
     match Scenario::parse(text, "fuzz.toml") {
         Err(e) => {
-            prop_assert_eq!(&e.source, "fuzz.toml");
+            // Parse errors carry the position: `fuzz.toml:LINE:COLUMN`.
+            prop_assert!(e.source.starts_with("fuzz.toml"), "{}", e.source);
             prop_assert!(!e.key.is_empty(), "parse error without a key: {e}\n--- input ---\n{text}");
         }
         Ok(s) => {

@@ -101,7 +101,11 @@ impl Scenario {
                 })
                 .unwrap_or_default();
             let written = text.get(span.clone()).unwrap_or("").trim().to_string();
-            let key = if section.is_empty() { written.clone() } else { format!("{section}.{written}") };
+            let key = match (section.is_empty(), written.is_empty()) {
+                (_, true) => format!("(line {line})"),
+                (true, false) => written.clone(),
+                (false, false) => format!("{section}.{written}"),
+            };
             let mut allowed = e.message().trim().to_string();
             if let Some(s) = suggestion(&allowed, written.trim_matches('"')) {
                 allowed.push_str(&format!("; did you mean `{s}`?"));
