@@ -19,6 +19,7 @@
 //! * Colormaps ([`colormap`]): viridis from its published table, a cyclic RGB-cosine wheel for AoP,
 //!   logarithmic grey tone mapping for radiance.
 #![deny(missing_docs)]
+#![cfg_attr(not(test), deny(clippy::unwrap_used, clippy::expect_used))]
 
 pub mod colormap;
 pub mod error;

@@ -30,6 +30,7 @@
 //! * No I/O and no serde: `skypol-sim` owns the configuration and validates it into
 //!   [`SensorParams`]. SI units and radians throughout.
 #![deny(missing_docs)]
+#![cfg_attr(not(test), deny(clippy::unwrap_used, clippy::expect_used))]
 
 pub mod ad7734;
 pub mod curve;

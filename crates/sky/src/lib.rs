@@ -22,6 +22,7 @@
 //!   `sun_is_up(t)` ([`RayleighSky::sun_is_up`], [`BerrySky::sun_is_up`]) or
 //!   [`SunPosition::is_up`]; [`CloudLayer`] passes the zeros through.
 #![deny(missing_docs)]
+#![cfg_attr(not(test), deny(clippy::unwrap_used, clippy::expect_used))]
 
 pub mod berry;
 pub mod clouds;
