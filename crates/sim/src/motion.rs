@@ -37,6 +37,9 @@ pub const SWAY_COMPONENTS: usize = 6;
 pub const SWAY_BAND_HZ: (f64, f64) = (0.05, 2.0);
 /// Largest allowed deviation of a trajectory quaternion's norm from 1.
 pub const QUATERNION_NORM_TOLERANCE: f64 = 1e-6;
+/// Largest `|t_s|` of a trajectory row, s (about 31 700 years): keeps every time span finite so
+/// the interpolation between rows never overflows (rows at -1e308 and 1e308 s gave NaN).
+pub const MAX_TRAJECTORY_TIME_S: f64 = 1e12;
 
 /// The nominal motion.
 #[derive(Clone, Debug, PartialEq)]
@@ -292,6 +295,14 @@ impl Trajectory {
                 })
             };
             let t = num(t_col, "t_s")?;
+            if t.abs() > MAX_TRAJECTORY_TIME_S {
+                return Err(InputError::new(
+                    name,
+                    format!("t_s, row {row}"),
+                    t,
+                    format!("must be within +-{MAX_TRAJECTORY_TIME_S:e} s"),
+                ));
+            }
             if let Some(&prev) = t_s.last().filter(|&&prev| t <= prev) {
                 return Err(InputError::new(
                     name,
