@@ -56,10 +56,31 @@ fn fade(t: f64) -> f64 {
     t * t * t * (t * (t * 6.0 - 15.0) + 10.0)
 }
 
+/// `x.floor()`, bit for bit, without the library call: the baseline x86-64 target has no
+/// SSE4.1 `roundsd`, so `f64::floor` is a software routine (~25 instructions; 11 % of the cloud
+/// layer's instructions in `skypol bench`, docs/PERFORMANCE.md). For |x| < 2^52 the conversion
+/// through `i64` truncates toward zero exactly; integers (and -0.0) are returned as they are;
+/// larger magnitudes, infinities and NaN take `f64::floor`.
+#[inline(always)]
+pub(crate) fn floor_exact(x: f64) -> f64 {
+    if x.abs() < 4_503_599_627_370_496.0 {
+        let t = x as i64 as f64;
+        if t == x {
+            x
+        } else if t > x {
+            t - 1.0
+        } else {
+            t
+        }
+    } else {
+        x.floor()
+    }
+}
+
 /// One octave of value noise at (x, y) in lattice units.
 #[inline(always)]
 fn value_noise(key: u64, x: f64, y: f64) -> f64 {
-    let (fx, fy) = (x.floor(), y.floor());
+    let (fx, fy) = (floor_exact(x), floor_exact(y));
     let (ix, iy) = (fx as i64, fy as i64);
     let (u, v) = (fade(x - fx), fade(y - fy));
     let a = lattice(key, ix, iy);
@@ -226,6 +247,50 @@ mod tests {
         assert!(max_jump < 1e-7 * 40.0, "{max_jump}");
         assert_ne!(fbm(&k7, 0.3, 0.4), fbm(&k8, 0.3, 0.4));
         assert_eq!(fbm(&k7, 0.3, 0.4), fbm(&k7, 0.3, 0.4));
+    }
+
+    #[test]
+    fn floor_exact_is_floor_bit_for_bit() {
+        let two52 = 4_503_599_627_370_496.0;
+        let mut xs = vec![
+            0.0,
+            -0.0,
+            0.5,
+            -0.5,
+            1.0,
+            -1.0,
+            0.999_999_999_999_999_9,
+            -0.999_999_999_999_999_9,
+            f64::MIN_POSITIVE,
+            -f64::MIN_POSITIVE,
+            5e-324,
+            -5e-324,
+            two52 - 0.5,
+            -(two52 - 0.5),
+            two52,
+            -two52,
+            two52 + 1.0,
+            1e300,
+            -1e300,
+            f64::MAX,
+            f64::MIN,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+        ];
+        // Values across every magnitude and both signs, and just beside integers.
+        let mut z = 12345u64;
+        for _ in 0..20_000 {
+            z = mix64(z.wrapping_add(0x9e37_79b9_7f4a_7c15));
+            let mag = 2f64.powi((z % 120) as i32 - 60);
+            let x = ((z >> 11) as f64 / (1u64 << 53) as f64 - 0.5) * mag;
+            xs.push(x);
+            let k = (x * 1000.0).round();
+            xs.extend([k, k + 1e-9, k - 1e-9, f64::from_bits(k.to_bits().wrapping_add(1))]);
+        }
+        for x in xs {
+            assert_eq!(floor_exact(x).to_bits(), x.floor().to_bits(), "x = {x:e}");
+        }
+        assert!(floor_exact(f64::NAN).is_nan());
     }
 
     #[test]
