@@ -30,7 +30,8 @@ pub struct Args {
     /// Write into a non-empty output folder, replacing files of the same name.
     #[arg(long, conflicts_with = "resume")]
     pub force: bool,
-    /// Sweeps: keep the runs already complete in the output folder and run only the missing ones.
+    /// Keep what is complete: a finished single run (summary.json present) is not redone; in a
+    /// sweep only the missing runs are run.
     #[arg(long)]
     pub resume: bool,
     /// Sweeps: run only the K-th of N deterministic parts (e.g. `--shard 3/8`; Slurm:
@@ -119,6 +120,13 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     }
     if args.shard.is_some() {
         return Err(bad_input(format!("{source}: --shard needs a scenario with a [sweep] section")));
+    }
+    // A single run writes summary.json last: with --resume, a folder that has it is complete.
+    if args.resume && args.out.join("summary.json").is_file() {
+        if !args.quiet {
+            eprintln!("{}: complete (summary.json present); nothing to do", args.out.display());
+        }
+        return Ok(());
     }
     let summary = run_scenario(&scenario, &source, &args.out, &opts).map_err(map_run_error)?;
     if !args.quiet {

@@ -142,6 +142,19 @@ pub fn nominal_units(sensor: &skypol_sensor::Sensor) -> Vec<PolOpUnit> {
         .collect()
 }
 
+/// A field with no light (the inner field of the cloud layer used only to chart the clouds).
+struct Dark(skypol_polar::SpectralBands);
+
+impl skypol_polar::LightField for Dark {
+    fn bands(&self) -> &skypol_polar::SpectralBands {
+        &self.0
+    }
+    fn eval(&self, _t: f64, view: DVec3, s_out: &mut [glam::DVec4]) -> DVec3 {
+        s_out.fill(glam::DVec4::ZERO);
+        skypol_polar::perpendicular_basis(view)
+    }
+}
+
 /// One navigation (nominal or calibrated) streamed sample by sample: rows to its CSV, errors into
 /// constant-memory statistics, every `stride`-th error into the plot series.
 struct NavStream {
@@ -279,6 +292,15 @@ pub fn run_scenario(
         t0_unix_s: prep.t0_unix_s,
     };
 
+    // The cloud field alone (over a dark inner field) to chart the cloud along the boresight.
+    let clouds = match &scenario.clouds {
+        Some(c) => Some(
+            skypol_sky::CloudLayer::new(Dark(prep.light.bands().clone()), prep.sun.clone(), c.to_params())
+                .map_err(|e| InputError::new(source, "clouds", "", e.to_string()))?,
+        ),
+        None => None,
+    };
+    let mut zenith_tau: Vec<(f64, f64)> = Vec::new();
     let samples_path = out_dir.join("samples.csv");
     let mut samples = AtomicFile::create(&samples_path).map_err(write_err(&samples_path))?;
     samples.write_all(header_line(n_units).as_bytes()).map_err(write_err(&samples_path))?;
@@ -304,10 +326,19 @@ pub fn run_scenario(
                 heading_true_rad: Some(row.hpr_rad[0]),
                 phi_true_rad: row.sample.phi_true_rad.is_finite().then_some(row.sample.phi_true_rad),
             };
-            (line, obs, row.flags, row.sample.d_true, row.index)
+            // Cloud optical thickness along the boresight, for the decimated chart only.
+            let tau = match &clouds {
+                Some(layer) if (row.index as usize).is_multiple_of(stride) => {
+                    let [h, p, r] = row.hpr_rad;
+                    let b = skypol_polar::attitude::from_heading_pitch_roll(h, p, r) * DVec3::Z;
+                    Some(layer.optical_thickness_along(prep.t0_unix_s + row.t_s, b))
+                }
+                _ => None,
+            };
+            (line, obs, row.flags, row.sample.d_true, row.index, tau)
         },
         |start, block| -> Result<(), RunError> {
-            for (line, obs, flags, d_true, index) in &block {
+            for (line, obs, flags, d_true, index, tau) in &block {
                 samples.write_all(line.as_bytes()).map_err(write_err(&samples_path))?;
                 for (c, (bit, _)) in flag_counts.iter_mut().zip(&names) {
                     if flags & bit != 0 {
@@ -321,6 +352,9 @@ pub fn run_scenario(
                 }
                 if sampled {
                     zenith_dop.push((obs.t_s, *d_true));
+                }
+                if let Some(t) = tau {
+                    zenith_tau.push((obs.t_s, *t));
                 }
             }
             opts.progress.set(start + block.len() as u64);
@@ -352,7 +386,14 @@ pub fn run_scenario(
     let mut produced = vec!["samples.csv".to_string(), "manifest.json".into(), "navigation.csv".into()];
     produced.append(&mut files);
     let mut files = produced;
-    files.extend(write_plots(out_dir, &methods, &nominal_plot, calibrated_plot.as_deref(), &zenith_dop)?);
+    files.extend(write_plots(
+        out_dir,
+        &methods,
+        &nominal_plot,
+        calibrated_plot.as_deref(),
+        &zenith_dop,
+        clouds.is_some().then_some(zenith_tau.as_slice()),
+    )?);
     files.extend(write_snapshots(out_dir, &prep)?);
     files.push("summary.json".into());
     files.push("report.md".into());
@@ -416,6 +457,7 @@ fn write_plots(
     plot: &[PlotSeries],
     cal_plot: Option<&[PlotSeries]>,
     zenith_dop: &[(f64, f64)],
+    boresight_tau: Option<&[(f64, f64)]>,
 ) -> Result<Vec<String>, RunError> {
     use skypol_render::plot::{LinePlot, render_png};
     let series_of = |p: &[PlotSeries], heading: bool| -> Vec<(String, Vec<(f64, f64)>)> {
@@ -442,6 +484,17 @@ fn write_plots(
             vec![("DoP".to_string(), zenith_dop.to_vec())],
         ),
     ];
+    if let Some(tau) = boresight_tau {
+        plots.push((
+            "boresight_cloud.png",
+            LinePlot::new(
+                "Cloud optical thickness along the boresight (0 = clear)",
+                "time (s)",
+                "optical thickness",
+            ),
+            vec![("cloud".to_string(), tau.to_vec())],
+        ));
+    }
     if let Some(cal) = cal_plot {
         plots.push((
             "heading_error_calibrated.png",
