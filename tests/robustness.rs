@@ -314,6 +314,24 @@ proptest! {
     }
 }
 
+/// Syntax errors away from any key (a control character in a comment, found by the `scenario`
+/// fuzzer) still name a key.
+#[test]
+fn scenario_syntax_error_outside_a_key_names_a_key() {
+    for text in ["# comment \u{0}\n", "[site]\n# x\u{7}\n", "\u{1}", "[site]\nlatitude_deg = 1 # \u{0}\n"] {
+        let e = Scenario::parse(text, "x.toml").unwrap_err();
+        assert!(!e.key.is_empty(), "{text:?}: {e}");
+    }
+}
+
+/// Rows at -1e308 and 1e308 s (a span that overflows f64) are refused, not interpolated into NaN.
+#[test]
+fn trajectory_with_overflowing_time_span_is_refused() {
+    let e = Trajectory::parse("t_s,heading_deg,pitch_deg,roll_deg\n-1e308,0,0,0\n1e308,0,0,0\n", "t.csv")
+        .unwrap_err();
+    assert!(e.key.contains("t_s"), "{e}");
+}
+
 /// The unmutated bases are valid (so the mutation test starts from good files).
 #[test]
 fn scenario_bases_are_valid() {
@@ -629,9 +647,7 @@ proptest! {
     ) {
         let mut s = if quat { "t_s,qw,qx,qy,qz\n".to_string() } else { "t_s,heading_deg,pitch_deg,roll_deg\n".to_string() };
         for (k, (t, a, b, c, d)) in rows.iter().enumerate() {
-            // Times whose span overflows f64 (e.g. -1e308 and 1e308) make hpr_at NaN: known
-            // issue 2 in docs/FUZZING.md; keep the span finite here.
-            let t = if monotone { k as f64 + 0.0 * t } else { t.clamp(-1e300, 1e300) };
+            let t = if monotone { k as f64 + 0.0 * t } else { *t };
             if quat {
                 // near-unit quaternions from the draws (normalised when finite)
                 let n = (a * a + b * b + c * c + d * d).sqrt();
