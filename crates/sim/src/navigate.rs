@@ -5,7 +5,9 @@
 //!   (nominal, or calibrated by `skypol calibrate`), as on real hardware.
 //! * The heading comes from [`crate::heading::estimate_heading`] with the IMU's pitch and roll (not
 //!   the true ones) and the sun position; its 180-deg ambiguity is resolved by a prior: the same
-//!   method's previous heading, and for the first sample the configured initial prior (a coarse
+//!   method's previous heading when it is at most [`MAX_PRIOR_GAP_S`] old, otherwise a coarse
+//!   compass reading if the caller gives one ([`Navigator::push_with_compass`]), and for the first
+//!   sample the configured initial prior (a coarse
 //!   compass).
 //! * Errors are wrapped: angle of polarization to `[-90, 90)` deg, heading to `[-180, 180)` deg.
 //!   A sample whose angle or heading cannot be computed is kept with its flags and no error value
@@ -100,20 +102,27 @@ pub fn navigate(observations: &[Observation], cfg: &NavConfig) -> Vec<Vec<NavRow
     out
 }
 
+/// A previous heading older than this (s) is not trusted as the prior: after a gap (night, a
+/// stretch without a usable angle) the vehicle may have turned, and a stale prior can lock the
+/// estimate onto the wrong one of the two 180-deg alternatives.
+pub const MAX_PRIOR_GAP_S: f64 = 2.0;
+
 /// The streaming form of [`navigate`]: feed observations in time order, one at a time; each
 /// method keeps its previous heading as the prior of the next sample.
 #[derive(Clone, Debug)]
 pub struct Navigator {
     cfg: NavConfig,
-    priors: Vec<Option<f64>>,
+    /// Per method: the last heading and its time.
+    priors: Vec<Option<(f64, f64)>>,
+    started: bool,
     corrected_v: Vec<f64>,
 }
 
 impl Navigator {
     /// A navigator at the start of a run.
     pub fn new(cfg: NavConfig) -> Self {
-        let priors = vec![cfg.initial_prior_rad; cfg.methods.len()];
-        Self { cfg, priors, corrected_v: Vec::new() }
+        let priors = vec![None; cfg.methods.len()];
+        Self { cfg, priors, started: false, corrected_v: Vec::new() }
     }
 
     /// The configuration.
@@ -123,15 +132,28 @@ impl Navigator {
 
     /// One row per method (in the order of the configuration) for the next observation.
     pub fn push(&mut self, o: &Observation) -> Vec<NavRow> {
+        self.push_with_compass(o, None)
+    }
+
+    /// As [`Navigator::push`], with a coarse compass reading (radians) used as the prior when the
+    /// method's previous heading is missing or older than [`MAX_PRIOR_GAP_S`].
+    pub fn push_with_compass(&mut self, o: &Observation, compass_rad: Option<f64>) -> Vec<NavRow> {
+        let initial = if self.started { None } else { self.cfg.initial_prior_rad };
+        self.started = true;
         let biases = self.cfg.biases_v.iter().chain(std::iter::repeat(&0.0));
         self.corrected_v.clear();
         self.corrected_v.extend(o.voltages_v.iter().zip(biases).map(|(x, b)| x - b));
         let mut rows = Vec::with_capacity(self.cfg.methods.len());
-        for (m, prior) in self.cfg.methods.iter().zip(self.priors.iter_mut()) {
+        for (m, last) in self.cfg.methods.iter().zip(self.priors.iter_mut()) {
+            let prior = match (*last, compass_rad.or(initial)) {
+                (Some((h, t)), _) if (o.t_s - t).abs() <= MAX_PRIOR_GAP_S => Some(h),
+                (_, Some(c)) => Some(c),
+                (stale, None) => stale.map(|(h, _)| h),
+            };
             let sol = skypol_solver::solve(*m, &self.corrected_v, &self.cfg.units);
-            let row = row_of(o, sol, *prior);
+            let row = row_of(o, sol, prior);
             if let Some(h) = row.heading_rad {
-                *prior = Some(h);
+                *last = Some((h, o.t_s));
             }
             rows.push(row);
         }
@@ -470,6 +492,40 @@ mod tests {
             exact.p95_abs
         );
         assert!(s.p95_abs <= s.max_abs);
+    }
+
+    /// After a gap longer than MAX_PRIOR_GAP_S the stale previous heading is replaced by the
+    /// compass: a vehicle that turned 180 deg during the gap is tracked again at once.
+    #[test]
+    fn compass_takes_over_after_a_gap() {
+        let sun = dir_from_zenith_azimuth(50f64.to_radians(), 140f64.to_radians());
+        let units = paper_units();
+        let obs = |t: f64, h: f64| {
+            let phi = phi_true(sun, h, 0.0, 0.0);
+            Observation {
+                t_s: t,
+                voltages_v: model_voltages(phi, 0.5, &units),
+                sun_world: sun,
+                pitch_imu_rad: 0.0,
+                roll_imu_rad: 0.0,
+                heading_true_rad: Some(h),
+                phi_true_rad: Some(phi),
+            }
+        };
+        let cfg = NavConfig {
+            units: units.clone(),
+            biases_v: vec![0.0; 3],
+            methods: vec![Method::LeastSquares],
+            initial_prior_rad: Some(0.1),
+        };
+        let mut nav = Navigator::new(cfg);
+        assert!(nav.push(&obs(0.0, 0.0))[0].heading_err_rad.unwrap().abs() < 1e-9);
+        // 100 s later the vehicle points the other way; the compass (10 deg off) knows it.
+        let back = obs(100.0, PI);
+        let stale = nav.clone().push(&back)[0].heading_err_rad.unwrap();
+        assert!((stale.abs() - PI).abs() < 1e-6, "stale prior picks the wrong alternative: {stale}");
+        let fresh = nav.push_with_compass(&back, Some(PI + 0.17))[0].heading_err_rad.unwrap();
+        assert!(fresh.abs() < 1e-9, "{fresh}");
     }
 
     #[test]

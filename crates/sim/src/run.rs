@@ -15,7 +15,9 @@
 //! * The navigation sees only what real hardware gives (voltages, the IMU's pitch and roll, the
 //!   time and place for the sun) plus, for the statistics, the truth.
 //! * The first sample's heading prior is the motion's initial heading (a coarse compass); later
-//!   samples use the same method's previous heading.
+//!   samples use the same method's previous heading, and after a gap of more than
+//!   [`crate::navigate::MAX_PRIOR_GAP_S`] without a heading (night, overcast) a coarse compass
+//!   reading: the true heading plus a constant [`COMPASS_ERROR_DEG`] error.
 
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -31,6 +33,10 @@ use crate::navigate::{NavConfig, Navigator, Observation};
 use crate::report::{self, MethodSummary, RunSummary};
 use crate::scenario::Scenario;
 use crate::simulate::{SimInput, for_each_block};
+
+/// Error of the coarse compass that re-seeds the heading prior after a gap, degrees (a poorly
+/// calibrated magnetometer near a vehicle).
+pub const COMPASS_ERROR_DEG: f64 = 10.0;
 
 /// Progress reporting for long stages (the CLI shows bars; tests pass [`NoProgress`]).
 pub trait Progress: Sync {
@@ -177,8 +183,8 @@ impl NavStream {
         Ok(Self { navigator, path, writer, accs, plot })
     }
 
-    fn push(&mut self, obs: &Observation, sampled: bool) -> Result<(), RunError> {
-        let rows = self.navigator.push(obs);
+    fn push(&mut self, obs: &Observation, compass_rad: Option<f64>, sampled: bool) -> Result<(), RunError> {
+        let rows = self.navigator.push_with_compass(obs, compass_rad);
         let methods = &self.navigator.config().methods;
         for (((m, r), acc), plot) in methods.iter().zip(&rows).zip(&mut self.accs).zip(&mut self.plot) {
             self.writer
@@ -346,9 +352,10 @@ pub fn run_scenario(
                     }
                 }
                 let sampled = (*index as usize).is_multiple_of(stride);
-                nominal.push(obs, sampled)?;
+                let compass = obs.heading_true_rad.map(|h| h + COMPASS_ERROR_DEG.to_radians());
+                nominal.push(obs, compass, sampled)?;
                 if let Some(c) = calibrated.as_mut() {
-                    c.push(obs, sampled)?;
+                    c.push(obs, compass, sampled)?;
                 }
                 if sampled {
                     zenith_dop.push((obs.t_s, *d_true));
