@@ -321,6 +321,6 @@ impl LsSolver {
 /// infinite voltage either makes the solution non-finite or, for -inf, gives R = 0).
 #[inline(always)]
 fn finish(sol: Solution, v: &[f64]) -> Solution {
-    let sum: f64 = v.iter().sum();
-    if sum.is_finite() { sol } else { Solution::invalid(SolveFlags::NONFINITE_INPUT) }
+    // Each value, not their sum: finite voltages such as [f64::MAX; 3] overflow a sum.
+    if v.iter().all(|x| x.is_finite()) { sol } else { Solution::invalid(SolveFlags::NONFINITE_INPUT) }
 }
