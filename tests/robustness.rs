@@ -884,6 +884,14 @@ fn degree_to_zero_is_flagged_and_d_reported() {
     }
 }
 
+/// Finite but huge voltages are not reported as a non-finite input (their sum overflowed).
+#[test]
+fn huge_finite_voltages_are_not_flagged_nonfinite() {
+    let s = skypol_solver::solve_ls(&[f64::MAX; 3], &paper_units()).unwrap();
+    assert!(!s.flags.contains(SolveFlags::NONFINITE_INPUT), "{s:?}");
+    assert!(!s.flags.is_good(), "{s:?}");
+}
+
 /// LOG104 under-range: inputs below 100 pA (and zero) are flagged and the output stays finite.
 #[test]
 fn log104_under_range_is_flagged_and_finite() {
