@@ -5,9 +5,9 @@
 //!   (nominal, or calibrated by `skypol calibrate`), as on real hardware.
 //! * The heading comes from [`crate::heading::estimate_heading`] with the IMU's pitch and roll (not
 //!   the true ones) and the sun position; its 180-deg ambiguity is resolved by a prior: the same
-//!   method's previous heading when it is at most [`MAX_PRIOR_GAP_S`] old, otherwise a coarse
-//!   compass reading if the caller gives one ([`Navigator::push_with_compass`]), and for the first
-//!   sample the configured initial prior (a coarse
+//!   coarse compass reading when the caller gives one ([`Navigator::push_with_compass`]),
+//!   otherwise the method's previous heading when it is at most [`MAX_PRIOR_GAP_S`] old, and for the
+//!   first sample the configured initial prior (a coarse
 //!   compass).
 //! * Errors are wrapped: angle of polarization to `[-90, 90)` deg, heading to `[-180, 180)` deg.
 //!   A sample whose angle or heading cannot be computed is kept with its flags and no error value
@@ -135,8 +135,8 @@ impl Navigator {
         self.push_with_compass(o, None)
     }
 
-    /// As [`Navigator::push`], with a coarse compass reading (radians) used as the prior when the
-    /// method's previous heading is missing or older than [`MAX_PRIOR_GAP_S`].
+    /// As [`Navigator::push`], with a coarse compass reading (radians) as the prior that resolves
+    /// the 180-deg ambiguity (it takes precedence over the previous heading).
     pub fn push_with_compass(&mut self, o: &Observation, compass_rad: Option<f64>) -> Vec<NavRow> {
         let initial = if self.started { None } else { self.cfg.initial_prior_rad };
         self.started = true;
@@ -145,11 +145,11 @@ impl Navigator {
         self.corrected_v.extend(o.voltages_v.iter().zip(biases).map(|(x, b)| x - b));
         let mut rows = Vec::with_capacity(self.cfg.methods.len());
         for (m, last) in self.cfg.methods.iter().zip(self.priors.iter_mut()) {
-            let prior = match (*last, compass_rad.or(initial)) {
-                (Some((h, t)), _) if (o.t_s - t).abs() <= MAX_PRIOR_GAP_S => Some(h),
-                (_, Some(c)) => Some(c),
-                (stale, None) => stale.map(|(h, _)| h),
-            };
+            // A compass, when there is one, decides (it is within tens of degrees, the previous
+            // heading can be 180 deg off after a stretch of bad angles); otherwise the previous
+            // heading if fresh, the initial prior, or a stale previous heading.
+            let fresh = last.filter(|(_, t)| (o.t_s - t).abs() <= MAX_PRIOR_GAP_S).map(|(h, _)| h);
+            let prior = compass_rad.or(fresh).or(initial).or(last.map(|(h, _)| h));
             let sol = skypol_solver::solve(*m, &self.corrected_v, &self.cfg.units);
             let row = row_of(o, sol, prior);
             if let Some(h) = row.heading_rad {

@@ -15,9 +15,9 @@
 //! * The navigation sees only what real hardware gives (voltages, the IMU's pitch and roll, the
 //!   time and place for the sun) plus, for the statistics, the truth.
 //! * The first sample's heading prior is the motion's initial heading (a coarse compass); later
-//!   samples use the same method's previous heading, and after a gap of more than
-//!   [`crate::navigate::MAX_PRIOR_GAP_S`] without a heading (night, overcast) a coarse compass
-//!   reading: the true heading plus a constant [`COMPASS_ERROR_DEG`] error.
+//!   samples resolve the 180-deg ambiguity with a coarse compass reading (the true heading plus a
+//!   constant [`COMPASS_ERROR_DEG`] error): following the previous heading alone locks onto the
+//!   wrong alternative after a stretch of bad angles (thick cloud at the zenith, night).
 
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -34,8 +34,9 @@ use crate::report::{self, MethodSummary, RunSummary};
 use crate::scenario::Scenario;
 use crate::simulate::{SimInput, for_each_block};
 
-/// Error of the coarse compass that re-seeds the heading prior after a gap, degrees (a poorly
-/// calibrated magnetometer near a vehicle).
+/// Error of the coarse compass that resolves the heading's 180-deg ambiguity, degrees (a poorly
+/// calibrated magnetometer near a vehicle; anything below the 90 deg between the alternatives minus
+/// the ambiguity margin works).
 pub const COMPASS_ERROR_DEG: f64 = 10.0;
 
 /// Progress reporting for long stages (the CLI shows bars; tests pass [`NoProgress`]).
