@@ -705,15 +705,13 @@ fn check_solution(m: Method, v: &[f64], units: &[PolOpUnit]) -> Result<(), TestC
                     s.condition.is_finite() && s.condition <= skypol_solver::COND_LIMIT,
                     "{m}: {s:?}"
                 );
-                // Beyond +-20 V (twice the widest ADC range) the residual can overflow to inf or
-                // NaN on a solution flagged good (known issue 1 in docs/FUZZING.md).
-                if v.iter().all(|x| x.abs() <= 20.0) {
-                    prop_assert!(
-                        s.residual.is_finite(),
-                        "{m}: good solution with residual {}: v {v:?} units {units:?}",
-                        s.residual
-                    );
-                }
+                // A good solution always has a finite residual (an overflowing one is flagged
+                // `residual_overflow`; fuzzing finding 1 in docs/FUZZING.md, fixed).
+                prop_assert!(
+                    s.residual.is_finite(),
+                    "{m}: good solution with residual {}: v {v:?} units {units:?}",
+                    s.residual
+                );
             }
         }
     }

@@ -91,7 +91,8 @@ impl Log104 {
     /// Noise-free output (V) for input currents `i1_a`, `i2_a`, and the range status.
     pub fn output_v(&self, i1_a: f64, i2_a: f64) -> (f64, Log104Status) {
         let status = Log104Status {
-            under_range: i1_a < INPUT_MIN_A || i2_a < INPUT_MIN_A,
+            // NaN currents (a light field that returned NaN) count as under-range: flagged.
+            under_range: i1_a.is_nan() || i2_a.is_nan() || i1_a < INPUT_MIN_A || i2_a < INPUT_MIN_A,
             over_range: i1_a > INPUT_MAX_A || i2_a > INPUT_MAX_A,
         };
         let e1 = (i1_a - self.bias_current_a[0]).max(EFFECTIVE_INPUT_FLOOR_A);
@@ -107,6 +108,13 @@ impl Log104 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn nan_current_is_flagged() {
+        let (v, st) = Log104::ideal().output_v(f64::NAN, 1e-6);
+        assert!(st.under_range);
+        assert!(v.is_finite());
+    }
 
     #[test]
     fn half_volt_per_decade_and_terms() {

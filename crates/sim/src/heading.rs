@@ -57,12 +57,17 @@ pub struct HeadingEstimate {
     /// True when the prior could not decide (no prior, or the two nearest solutions within
     /// [`AMBIGUITY_MARGIN_RAD`] of equally far from it).
     pub ambiguous: bool,
-    /// True when the measured angle is at (or, with noise, beyond) the extremum of the model angle
-    /// over heading: `d phi / d psi = 0` there, so the heading is only determined to second order
-    /// (the sun near the boresight of a tilted sensor). The estimate is then the heading of the
-    /// smallest residual, and `alternative_rad` is 180 deg from it.
+    /// True when the heading is poorly determined: the measured angle is at (or, with noise,
+    /// beyond) the extremum of the model angle over heading, or the model angle changes by less
+    /// than [`WEAK_SLOPE`] per unit of heading at the estimate, so an angle error is amplified
+    /// more than `1 / WEAK_SLOPE` times in the heading (the sun near the boresight of a tilted
+    /// sensor). With no exact solution the estimate is the heading of the smallest residual.
     pub weak: bool,
 }
+
+/// Below this `|d phi_model / d psi|` the heading estimate is flagged weak (0.2: an angle error
+/// becomes at least 5 times larger in the heading).
+pub const WEAK_SLOPE: f64 = 0.2;
 
 /// Two candidates whose distances to the prior differ by less than this are ambiguous (30 deg).
 pub const AMBIGUITY_MARGIN_RAD: f64 = PI / 6.0;
@@ -129,7 +134,17 @@ pub fn estimate_heading(
         }
         _ => (roots[0], roots.get(1).copied().unwrap_or((roots[0] + PI).rem_euclid(TAU)), true),
     };
+    let weak = weak
+        || slope_at(sun, chosen, pitch_rad, roll_rad, boresight_body).is_none_or(|d| d.abs() < WEAK_SLOPE);
     Ok(HeadingEstimate { heading_rad: chosen, alternative_rad: other, ambiguous, weak })
+}
+
+/// `d phi_model / d psi` at `psi` by a central difference (1e-5 rad), or `None` near the sun.
+pub fn slope_at(sun: DVec3, psi: f64, pitch_rad: f64, roll_rad: f64, boresight_body: DVec3) -> Option<f64> {
+    let h = 1e-5;
+    let a = model_phi_rad(sun, psi - h, pitch_rad, roll_rad, boresight_body)?;
+    let b = model_phi_rad(sun, psi + h, pitch_rad, roll_rad, boresight_body)?;
+    Some(wrap_signed_quarter_turn_rad(b - a) / (2.0 * h))
 }
 
 /// Number of headings scanned for sign changes of the residual when tilted (4 deg apart).
@@ -145,13 +160,11 @@ fn all_roots(
     roll_rad: f64,
     boresight_body: DVec3,
 ) -> Result<(Vec<f64>, bool), HeadingError> {
+    // NaN where the boresight passes within 0.1 deg of the sun during the scan (the e-vector is
+    // undefined there): such headings are skipped, they are not an error of the estimate.
     let residual = |psi: f64| -> Result<f64, HeadingError> {
-        model_phi_rad(sun, psi, pitch_rad, roll_rad, boresight_body)
-            .map(|m| wrap_signed_quarter_turn_rad(m - phi_meas_rad))
-            .ok_or_else(|| {
-                let b = from_heading_pitch_roll(psi, pitch_rad, roll_rad) * boresight_body;
-                HeadingError::SunAtBoresight { angle_deg: sun.dot(b).clamp(-1.0, 1.0).acos().to_degrees() }
-            })
+        Ok(model_phi_rad(sun, psi, pitch_rad, roll_rad, boresight_body)
+            .map_or(f64::NAN, |m| wrap_signed_quarter_turn_rad(m - phi_meas_rad)))
     };
     let step = TAU / SCAN_STEPS as f64;
     let mut roots = Vec::with_capacity(2);
@@ -207,7 +220,7 @@ fn argmin_abs_residual(
     }
     let psi = 0.5 * (lo + hi);
     let r = residual(psi)?;
-    if r.abs() > WEAK_RESIDUAL_MAX_RAD {
+    if r.is_nan() || r.abs() > WEAK_RESIDUAL_MAX_RAD {
         return Err(HeadingError::NoConvergence { residual_deg: r.to_degrees() });
     }
     Ok(psi.rem_euclid(TAU))
@@ -230,6 +243,9 @@ fn bracket_roots(
     depth: u32,
     roots: &mut Vec<f64>,
 ) -> Result<(), HeadingError> {
+    if ra.is_nan() || rb.is_nan() {
+        return Ok(()); // next to the sun: no usable angle
+    }
     if ra == 0.0 {
         roots.push(a);
         return Ok(());
@@ -248,6 +264,9 @@ fn bracket_roots(
         while hi - lo > 1e-13 {
             let mid = 0.5 * (lo + hi);
             let rm = residual(mid)?;
+            if rm.is_nan() {
+                return Ok(());
+            }
             if rm.signum() == rlo.signum() {
                 lo = mid;
                 rlo = rm;
@@ -330,6 +349,9 @@ mod tests {
             let sun = dir_from_zenith_azimuth(sun_zen, sun_az);
             let b = from_heading_pitch_roll(heading, pitch, roll) * DVec3::Z;
             prop_assume!(sun.dot(b).acos() > 0.2);
+            // Where d phi / d psi vanishes the heading is not observable to first order (a tangent
+            // root, possibly with another exact solution a fraction of a degree away): skip.
+            prop_assume!(slope_at(sun, heading, pitch, roll, DVec3::Z).unwrap().abs() > 0.05);
             let phi = model_phi_rad(sun, heading, pitch, roll, DVec3::Z).unwrap();
             let (roots, weak) = all_roots(phi, sun, pitch, roll, DVec3::Z).unwrap();
             // At a tangent root (weak) the heading is determined only to second order.

@@ -128,12 +128,13 @@ fn finish_core(trig: &[Trig], ratios: &[f64], r1: f64, r2: f64, condition: f64) 
         return s;
     }
     let d = (r1 * r1 + r2 * r2).sqrt();
+    let residual = rms_voltage_residual(trig, ratios, r1, r2);
     Solution {
         phi_rad: phi_from_r(r1, r2),
         d,
-        residual: rms_voltage_residual(trig, ratios, r1, r2),
+        residual,
         condition,
-        flags: degree_flags(d, condition),
+        flags: SolveFlags::of(d, condition, residual),
     }
 }
 

@@ -28,7 +28,7 @@
 //! The two rows of eq. (4) are solved by Cramer's rule; the residual is reported over all units.
 
 use crate::geometry::{Trig, cond_2x2, pair_is_degenerate, validate_units, validate_voltages};
-use crate::ls::{degree_flags, ls_core, phi_from_r, ratio, rms_voltage_residual};
+use crate::ls::{ls_core, phi_from_r, ratio, rms_voltage_residual};
 use crate::model::{PolOpUnit, model_voltage_dphi};
 use crate::solution::{Solution, SolveError, SolveFlags};
 
@@ -46,12 +46,13 @@ pub(crate) fn pair_core(trig: &[Trig], ratios: &[f64], i: usize, j: usize) -> So
         return s;
     }
     let d = (r1 * r1 + r2 * r2).sqrt();
+    let residual = rms_voltage_residual(trig, ratios, r1, r2);
     Solution {
         phi_rad: phi_from_r(r1, r2),
         d,
-        residual: rms_voltage_residual(trig, ratios, r1, r2),
+        residual,
         condition,
-        flags: degree_flags(d, condition),
+        flags: SolveFlags::of(d, condition, residual),
     }
 }
 

@@ -30,6 +30,18 @@ impl SolveFlags {
     /// A voltage of this sample is NaN or infinite (batch entry points only; the single-sample
     /// functions return [`SolveError::NonFiniteVoltage`] instead); `phi_rad` and `d` are NaN.
     pub const NONFINITE_INPUT: Self = Self(16);
+    /// The voltages are so far outside the model's range that the residual overflows (e.g.
+    /// |V| of hundreds of volts: `10^(2V)` is not representable); the angle is not trustworthy.
+    pub const RESIDUAL_OVERFLOW: Self = Self(32);
+
+    /// Flags of a solution with degree `d`, `condition` and voltage `residual`.
+    pub(crate) fn of(d: f64, condition: f64, residual: f64) -> Self {
+        let mut f = crate::ls::degree_flags(d, condition);
+        if !residual.is_finite() {
+            f.insert(Self::RESIDUAL_OVERFLOW);
+        }
+        f
+    }
 
     /// True when no flag is set.
     pub fn is_good(self) -> bool {
@@ -54,6 +66,7 @@ impl SolveFlags {
             (Self::LOW_DEGREE, "low_degree"),
             (Self::DEGREE_ABOVE_ONE, "degree_above_one"),
             (Self::NONFINITE_INPUT, "nonfinite_input"),
+            (Self::RESIDUAL_OVERFLOW, "residual_overflow"),
         ];
         all.iter().filter(|(f, _)| self.contains(*f)).map(|(_, n)| *n).collect()
     }

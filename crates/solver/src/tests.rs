@@ -391,3 +391,13 @@ fn qr_path_agrees_with_normal_equations_and_is_taken_when_ill_conditioned() {
     assert!(s.condition > QR_COND, "{s:?}");
     assert!(wrap_err_rad(s.phi_rad, phi).abs() < 1e-9, "{s:?}");
 }
+
+/// Voltages far outside the model's range (robustness finding): the residual overflows and the
+/// solution says so instead of passing as good.
+#[test]
+fn overflowing_residual_is_flagged() {
+    let sol = crate::solve_ls(&[0.0, -1e-12, -100.0], &crate::paper_units()).unwrap();
+    assert!(!sol.residual.is_finite());
+    assert!(sol.flags.contains(crate::SolveFlags::RESIDUAL_OVERFLOW), "{}", sol.flags);
+    assert!(!sol.flags.is_good());
+}
