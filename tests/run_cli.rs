@@ -102,7 +102,7 @@ fn bad_scenario_exits_2_and_writes_nothing() {
     let o = skypol().arg("run").arg(&scn).arg("--out").arg(&out).output().unwrap();
     assert_eq!(o.status.code(), Some(2));
     let err = String::from_utf8_lossy(&o.stderr);
-    assert!(err.contains("bad.toml") && err.contains("site.latitude_deg") && err.contains("95"), "{err}");
+    assert!(err.contains("bad.toml:2:1") && err.contains("site.latitude_deg") && err.contains("95"), "{err}");
     assert!(!out.exists(), "nothing written for a bad scenario");
 
     let typo = write_scenario(tmp.path(), "typo.toml", "[sampling]\nrate_hzz = 5.0\n");

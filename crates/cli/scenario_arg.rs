@@ -16,8 +16,22 @@ pub fn load(path: Option<&Path>) -> anyhow::Result<(Scenario, String)> {
     }
 }
 
-/// Validates every section and the scenario as a whole ([`Scenario::validate`]).
+/// Validates every section and the scenario as a whole ([`Scenario::validate`]). For a file, the
+/// error's source gains the line and column where the offending key is written.
 pub fn validate(scenario: &Scenario, source: &str) -> anyhow::Result<()> {
-    scenario.validate(source)?;
+    if let Err(mut e) = scenario.validate(source) {
+        let text = if source == DEFAULT_SCENARIO_NAME {
+            Some(DEFAULT_SCENARIO_TOML.to_string())
+        } else {
+            std::fs::read_to_string(source).ok()
+        };
+        if e.source == source
+            && let Some((line, col)) =
+                text.as_deref().and_then(|t| skypol_sim::scenario::locate_key(t, &e.key))
+        {
+            e.source = format!("{source}:{line}:{col}");
+        }
+        return Err(e.into());
+    }
     Ok(())
 }

@@ -57,6 +57,30 @@ pub struct Scenario {
     pub sweep: Option<sweep::SweepConfig>,
 }
 
+/// Where a dotted key (`site.latitude_deg`) is written in scenario text: 1-based (line, column) of
+/// the key inside its `[section]` (or before the first section for top-level keys), if present.
+pub fn locate_key(text: &str, dotted_key: &str) -> Option<(usize, usize)> {
+    let (section, leaf) = match dotted_key.rsplit_once('.') {
+        Some((s, l)) => (s, l),
+        None => ("", dotted_key),
+    };
+    let mut current = String::new();
+    for (i, line) in text.lines().enumerate() {
+        let t = line.trim_start();
+        if t.starts_with('[') {
+            current = t.trim_end().trim_matches(['[', ']']).trim().to_string();
+            continue;
+        }
+        if current == section {
+            let rest = t.strip_prefix(leaf).or_else(|| t.strip_prefix(&format!("\"{leaf}\"")));
+            if rest.is_some_and(|r| r.trim_start().starts_with('=')) {
+                return Some((i + 1, line.len() - t.len() + 1));
+            }
+        }
+    }
+    None
+}
+
 /// The closest of the names that a toml "unknown field `x`, expected one of `a`, `b`" message
 /// lists, when it is close enough to be a typo (edit distance at most a third of its length).
 fn suggestion(message: &str, written: &str) -> Option<String> {
@@ -199,6 +223,15 @@ mod tests {
             assert_eq!(err.source, "x.toml");
             assert_eq!(err.key, key, "{err}");
         }
+    }
+
+    #[test]
+    fn keys_are_located_in_their_section() {
+        let text = "title = \"t\"\n[site]\n  latitude_deg = 95.0\n[sky]\nd_max = 2\n";
+        assert_eq!(locate_key(text, "site.latitude_deg"), Some((3, 3)));
+        assert_eq!(locate_key(text, "sky.d_max"), Some((5, 1)));
+        assert_eq!(locate_key(text, "title"), Some((1, 1)));
+        assert_eq!(locate_key(text, "sky.rho"), None);
     }
 
     #[test]
