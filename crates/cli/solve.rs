@@ -18,8 +18,9 @@ use std::path::{Path, PathBuf};
 
 use anyhow::Context;
 use rayon::prelude::*;
+use skypol_polar::wrap_signed_quarter_turn_rad;
 use skypol_sim::calibfile::CalibFile;
-use skypol_sim::navigate::{ErrorStats, wrap_axis_err_rad};
+use skypol_sim::navigate::ErrorStats;
 use skypol_sim::samples::{CsvTable, Samples, read_samples};
 use skypol_sim::scenario::sensor::SensorConfig;
 use skypol_solver::{LsSolver, Method, PolOpUnit, Solution, SolveFlags, evenly_spaced_units};
@@ -171,7 +172,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let errors: Option<Vec<f64>> = samples.phi_true_deg().map(|truth| {
         sols.iter()
             .zip(truth)
-            .map(|(s, t)| wrap_axis_err_rad(s.phi_rad - t.to_radians()).to_degrees())
+            .map(|(s, t)| wrap_signed_quarter_turn_rad(s.phi_rad - t.to_radians()).to_degrees())
             .collect()
     });
     let mut table = match samples.t_s() {

@@ -14,6 +14,7 @@
 //!   (it is counted, not averaged).
 
 use glam::DVec3;
+use skypol_polar::wrap_signed_quarter_turn_rad;
 use skypol_solver::{Method, PolOpUnit, Solution, SolveFlags};
 use std::f64::consts::{PI, TAU};
 
@@ -77,11 +78,6 @@ pub struct NavRow {
     pub heading_err_rad: Option<f64>,
     /// Why there is no angle or heading (empty when both exist).
     pub note: String,
-}
-
-/// Wraps an angle difference of axes to `[-pi/2, pi/2)`.
-pub fn wrap_axis_err_rad(x: f64) -> f64 {
-    (x + PI / 2.0).rem_euclid(PI) - PI / 2.0
 }
 
 /// Wraps a heading difference to `[-pi, pi)`.
@@ -190,7 +186,7 @@ fn row_of(o: &Observation, sol: Result<Solution, skypol_solver::SolveError>, pri
         row.note = format!("angle undefined ({})", sol.flags.names().join("|"));
         return row;
     }
-    row.phi_err_rad = o.phi_true_rad.map(|t| wrap_axis_err_rad(sol.phi_rad - t));
+    row.phi_err_rad = o.phi_true_rad.map(|t| wrap_signed_quarter_turn_rad(sol.phi_rad - t));
     if o.sun_world.z <= 0.0 {
         row.note = "sun below the horizon".into();
         return row;
@@ -530,8 +526,8 @@ mod tests {
 
     #[test]
     fn wraps() {
-        assert!((wrap_axis_err_rad(PI - 0.1) + 0.1).abs() < 1e-15);
+        assert!((wrap_signed_quarter_turn_rad(PI - 0.1) + 0.1).abs() < 1e-15);
         assert!((wrap_heading_err_rad(TAU - 0.1) + 0.1).abs() < 1e-15);
-        assert_eq!(wrap_axis_err_rad(-PI / 2.0), -PI / 2.0);
+        assert_eq!(wrap_signed_quarter_turn_rad(-PI / 2.0), -PI / 2.0);
     }
 }

@@ -145,20 +145,6 @@ pub struct MethodSummary {
     pub n_weak: usize,
 }
 
-impl MethodSummary {
-    /// Summarises one method's rows (`calibrated`: whether the solver used a calibration).
-    pub fn of(method: Method, calibrated: bool, rows: &[NavRow]) -> Self {
-        Self {
-            method: method.name().into(),
-            calibrated,
-            phi_err_deg: ErrorStats::of(rows.iter().map(|r| r.phi_err_rad.map(f64::to_degrees))),
-            heading_err_deg: ErrorStats::of(rows.iter().map(|r| r.heading_err_rad.map(f64::to_degrees))),
-            n_ambiguous: rows.iter().filter(|r| r.ambiguous).count(),
-            n_weak: rows.iter().filter(|r| r.weak).count(),
-        }
-    }
-}
-
 /// Everything `summary.json` holds.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct RunSummary {
@@ -280,6 +266,12 @@ mod tests {
         assert_eq!(&recs[1][11], "sun below the horizon");
     }
 
+    fn summary_of(m: Method, rows: &[NavRow]) -> MethodSummary {
+        let mut acc = MethodAccumulator::new(m, false);
+        rows.iter().for_each(|r| acc.push(r));
+        acc.summary()
+    }
+
     #[test]
     fn report_lists_every_method_and_missing_counts() {
         let rows = vec![row(0.0, Some(0.01), Some(0.02)), row(1.0, Some(-0.01), None)];
@@ -288,10 +280,7 @@ mod tests {
             scenario_source: "x.toml".into(),
             seed: 7,
             n_samples: 2,
-            methods: vec![
-                MethodSummary::of(Method::LeastSquares, false, &rows),
-                MethodSummary::of(Method::Zhao, false, &rows),
-            ],
+            methods: vec![summary_of(Method::LeastSquares, &rows), summary_of(Method::Zhao, &rows)],
             sample_flags: vec![],
             calibration: String::new(),
             files: vec!["summary.json".into()],
