@@ -42,7 +42,7 @@ pub mod stokes;
 
 pub use angle::{wrap_half_turn_rad, wrap_signed_quarter_turn_rad};
 pub use frame::{dir_from_zenith_azimuth, meridian_basis, perpendicular_basis, zenith_azimuth_of};
-pub use light::{BandsError, LightField, SpectralBands, StokesBatch};
+pub use light::{BandsError, LightField, SpectralBands, StokesBatch, WeightedBatch};
 pub use stokes::Stokes;
 
 /// Re-export of the glam types used in the public API.

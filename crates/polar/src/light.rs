@@ -151,6 +151,78 @@ impl StokesBatch {
     }
 }
 
+/// Band-weighted Stokes components for a batch of view directions, structure of arrays:
+/// for direction `i`, `s0[i] = sum_b w_s0[b] S0_b`, `s1[i] = sum_b w_pol[b] S1_b`,
+/// `s2[i] = sum_b w_pol[b] S2_b`, in the basis `basis_x[i]` (see
+/// [`LightField::eval_batch_weighted`]). S3 is not carried (no light field of the project is
+/// circularly polarized). Build with `WeightedBatch::default()` and reuse it across calls: it keeps
+/// its allocations (and a private spectral scratch batch for the default implementation).
+#[derive(Clone, Debug, Default)]
+pub struct WeightedBatch {
+    /// Reference basis of each direction (world frame, perpendicular to the view direction).
+    pub basis_x: Vec<DVec3>,
+    /// Weighted S0 of each direction (unit of the weights times W m^-2 sr^-1 nm^-1).
+    pub s0: Vec<f64>,
+    /// Weighted S1 of each direction.
+    pub s1: Vec<f64>,
+    /// Weighted S2 of each direction.
+    pub s2: Vec<f64>,
+    /// Spectral scratch batch of the default implementation.
+    scratch: StokesBatch,
+}
+
+impl WeightedBatch {
+    /// Resizes the batch for `n_dirs` directions, reusing its allocation.
+    pub fn resize(&mut self, n_dirs: usize) {
+        self.basis_x.resize(n_dirs, DVec3::X);
+        self.s0.resize(n_dirs, 0.0);
+        self.s1.resize(n_dirs, 0.0);
+        self.s2.resize(n_dirs, 0.0);
+    }
+
+    /// Number of directions.
+    pub fn len(&self) -> usize {
+        self.s0.len()
+    }
+
+    /// True when the batch holds no direction.
+    pub fn is_empty(&self) -> bool {
+        self.s0.is_empty()
+    }
+
+    /// Fills the batch from a spectral batch: the band-weighted sums in band order.
+    pub fn set_from_spectral(&mut self, batch: &StokesBatch, w_s0: &[f64], w_pol: &[f64]) {
+        let nb = batch.n_bands;
+        check_weights(nb, w_s0, w_pol);
+        let n = batch.basis_x.len();
+        self.resize(n);
+        self.basis_x.copy_from_slice(&batch.basis_x);
+        for (i, s) in batch.s.chunks_exact(nb.max(1)).take(n).enumerate() {
+            let (mut a, mut b1, mut b2) = (0.0, 0.0, 0.0);
+            for ((sb, ws0), wp) in s.iter().zip(w_s0).zip(w_pol) {
+                a += ws0 * sb.x;
+                b1 += wp * sb.y;
+                b2 += wp * sb.z;
+            }
+            self.s0[i] = a;
+            self.s1[i] = b1;
+            self.s2[i] = b2;
+        }
+    }
+}
+
+/// Panics unless both weight lists have one weight per band (a programming error of the caller).
+#[inline]
+pub fn check_weights(n_bands: usize, w_s0: &[f64], w_pol: &[f64]) {
+    assert!(
+        w_s0.len() == n_bands && w_pol.len() == n_bands,
+        "eval_batch_weighted: {} S0 weights and {} polarization weights for {} bands (one per band needed)",
+        w_s0.len(),
+        w_pol.len(),
+        n_bands
+    );
+}
+
 /// Polarized spectral radiance arriving at the observer from a world direction at a time.
 ///
 /// * `view_world`: unit vector in the ENU world frame from the observer toward the source. The light
@@ -178,6 +250,30 @@ pub trait LightField: Send + Sync {
             out.basis_x[i] = self.eval(t_unix_s, *v, &mut out.s[i * nb..(i + 1) * nb]);
         }
     }
+
+    /// Evaluates a batch of directions at one time and integrates over the bands at once:
+    /// `out.s0[i] = sum_b w_s0[b] S0_b(v_i)`, `out.s1[i] = sum_b w_pol[b] S1_b(v_i)`,
+    /// `out.s2[i] = sum_b w_pol[b] S2_b(v_i)`, in the basis `out.basis_x[i]` (the one
+    /// [`LightField::eval_batch`] returns). For callers that only need band-integrated signals
+    /// (a photodiode's responsivity x filter, a colour channel): the spectral Stokes vectors are
+    /// never stored by the fused implementations. Results equal `eval_batch` followed by the
+    /// weighted sums up to the rounding of a reordered sum (~1e-15 relative).
+    ///
+    /// Panics unless `w_s0.len() == w_pol.len() == bands().len()`.
+    fn eval_batch_weighted(
+        &self,
+        t_unix_s: f64,
+        views_world: &[DVec3],
+        w_s0: &[f64],
+        w_pol: &[f64],
+        out: &mut WeightedBatch,
+    ) {
+        check_weights(self.bands().len(), w_s0, w_pol);
+        let mut scratch = std::mem::take(&mut out.scratch);
+        self.eval_batch(t_unix_s, views_world, &mut scratch);
+        out.set_from_spectral(&scratch, w_s0, w_pol);
+        out.scratch = scratch;
+    }
 }
 
 impl<T: LightField + ?Sized> LightField for &T {
@@ -189,6 +285,9 @@ impl<T: LightField + ?Sized> LightField for &T {
     }
     fn eval_batch(&self, t: f64, v: &[DVec3], out: &mut StokesBatch) {
         (**self).eval_batch(t, v, out)
+    }
+    fn eval_batch_weighted(&self, t: f64, v: &[DVec3], w_s0: &[f64], w_pol: &[f64], out: &mut WeightedBatch) {
+        (**self).eval_batch_weighted(t, v, w_s0, w_pol, out)
     }
 }
 
@@ -202,6 +301,9 @@ impl<T: LightField + ?Sized> LightField for Box<T> {
     fn eval_batch(&self, t: f64, v: &[DVec3], out: &mut StokesBatch) {
         (**self).eval_batch(t, v, out)
     }
+    fn eval_batch_weighted(&self, t: f64, v: &[DVec3], w_s0: &[f64], w_pol: &[f64], out: &mut WeightedBatch) {
+        (**self).eval_batch_weighted(t, v, w_s0, w_pol, out)
+    }
 }
 
 impl<T: LightField + ?Sized> LightField for std::sync::Arc<T> {
@@ -213,6 +315,9 @@ impl<T: LightField + ?Sized> LightField for std::sync::Arc<T> {
     }
     fn eval_batch(&self, t: f64, v: &[DVec3], out: &mut StokesBatch) {
         (**self).eval_batch(t, v, out)
+    }
+    fn eval_batch_weighted(&self, t: f64, v: &[DVec3], w_s0: &[f64], w_pol: &[f64], out: &mut WeightedBatch) {
+        (**self).eval_batch_weighted(t, v, w_s0, w_pol, out)
     }
 }
 
@@ -262,5 +367,32 @@ mod tests {
             assert_eq!(batch.bands_of(i), &s);
             assert!(basis.dot(*v).abs() < 1e-12);
         }
+    }
+
+    #[test]
+    fn default_weighted_batch_is_the_weighted_band_sum() {
+        let f = Constant(SpectralBands::uniform(400.0, 700.0, 3).unwrap());
+        let views = [DVec3::Z, DVec3::X, DVec3::new(0.0, 0.6, 0.8)];
+        let (w0, wp) = ([0.5, 2.0, -1.0], [1.0, 1.0, 1.0]);
+        let mut out = WeightedBatch::default();
+        for field in [&f as &dyn LightField, &Box::new(&f), &std::sync::Arc::new(&f)] {
+            field.eval_batch_weighted(0.0, &views, &w0, &wp, &mut out);
+            assert_eq!(out.len(), 3);
+            for (i, v) in views.iter().enumerate() {
+                // S0_b = b + 1: 0.5 * 1 + 2 * 2 - 1 * 3.
+                assert_eq!(out.s0[i], 1.5);
+                assert_eq!((out.s1[i], out.s2[i]), (0.0, 0.0));
+                assert_eq!(out.basis_x[i], crate::perpendicular_basis(*v));
+            }
+        }
+        out.set_from_spectral(&StokesBatch::default(), &[], &[]);
+        assert!(out.is_empty());
+    }
+
+    #[test]
+    #[should_panic(expected = "one per band")]
+    fn weighted_batch_rejects_wrong_weight_counts() {
+        let f = Constant(SpectralBands::uniform(400.0, 700.0, 3).unwrap());
+        f.eval_batch_weighted(0.0, &[DVec3::Z], &[1.0; 2], &[1.0; 3], &mut WeightedBatch::default());
     }
 }
