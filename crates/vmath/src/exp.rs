@@ -30,10 +30,10 @@
 const SHIFT: f64 = 6_755_399_441_055_744.0;
 /// log2(e).
 const LOG2_E: f64 = std::f64::consts::LOG2_E;
-/// ln 2 high part (fdlibm `ln2_hi`, 0x3fe62e42_fee00000: 21 trailing zero bits).
-const LN2_HI: f64 = 6.931_471_803_691_238_164_90e-1;
-/// ln 2 low part (fdlibm `ln2_lo`): ln 2 - LN2_HI.
-const LN2_LO: f64 = 1.908_214_929_270_587_700_02e-10;
+/// ln 2 high part (fdlibm `ln2_hi`, 6.93147180369123816490e-1: 21 trailing zero bits).
+const LN2_HI: f64 = f64::from_bits(0x3fe6_2e42_fee0_0000);
+/// ln 2 low part (fdlibm `ln2_lo`, 1.90821492927058770002e-10): ln 2 - LN2_HI.
+const LN2_LO: f64 = f64::from_bits(0x3dea_39ef_3579_3c76);
 /// Above this e^x overflows (ln(f64::MAX) = 709.782712893384).
 const OVERFLOW_ABOVE: f64 = 709.782_712_893_384;
 /// Below this e^x rounds to 0 (ln(2^-1075) = -745.1332191019412; -745.14 leaves margin).
