@@ -22,7 +22,7 @@
 //! ## Design decisions
 //!
 //! * The sensor only sees `&dyn LightField`; rays shared by all diodes with the same boresight
-//!   are evaluated once per sample and attitude with `eval_batch` (the sky is the expensive part),
+//!   are evaluated once per sample and attitude with `eval_batch_weighted` (the sky is the expensive part),
 //!   and the spectral sums are folded per ray before the per-diode projection.
 //! * No allocation per ray or per sample: buffers live in a [`Workspace`] and a reused [`Sample`].
 //! * Randomness comes in through the caller's RNG (the simulator seeds one ChaCha8 stream per

@@ -9,7 +9,7 @@
 //!    different heading. The light field itself is evaluated at the scan start `t` (the sun moves
 //!    ~4e-3 deg/s, i.e. < 1e-4 deg within a scan).
 //! 2. Rays: units with the same boresight share one [`ConeRule`]; for each distinct (rule,
-//!    attitude) the world rays are evaluated once with [`LightField::eval_batch`] (for a static
+//!    attitude) the world rays are evaluated once with [`LightField::eval_batch_weighted`] (for a static
 //!    sensor: once per sample for all units).
 //! 3. Per ray and band: with `c0_b = R_b w_b (T_max + T_min)/2` and `c1_b = R_b w_b (T_max -
 //!    T_min)/2`, the ray's contributions `A = sum_b c0_b S0_b`, `B1 = sum_b c1_b S1_b`,
@@ -25,7 +25,7 @@
 use glam::{DMat3, DQuat, DVec3, DVec4};
 use rand::Rng;
 use rand_distr::{Distribution, StandardNormal};
-use skypol_polar::{LightField, SpectralBands, Stokes, StokesBatch, wrap_half_turn_rad};
+use skypol_polar::{LightField, SpectralBands, Stokes, WeightedBatch, wrap_half_turn_rad};
 
 use crate::ad7734::{Ad7734, CHANNELS_PER_CHIP, MAX_CONVERSION_RATE_HZ};
 use crate::error::SensorError;
@@ -73,7 +73,7 @@ pub struct Workspace {
     c0: Vec<f64>,
     c1: Vec<f64>,
     views: Vec<DVec3>,
-    batch: StokesBatch,
+    batch: WeightedBatch,
     bore: Vec<DVec4>,
     evals: Vec<RayEval>,
     n_evals: usize,
@@ -345,7 +345,8 @@ impl Sensor {
         let m = DMat3::from_quat(attitude);
         ws.views.clear();
         ws.views.extend(r.dirs.iter().map(|d| m * *d));
-        light.eval_batch(t, &ws.views, &mut ws.batch);
+        let nb = light.bands().len();
+        light.eval_batch_weighted(t, &ws.views, &ws.c0[..nb], &ws.c1[..nb], &mut ws.batch);
         if ws.evals.len() == ws.n_evals {
             ws.evals.push(RayEval::default());
         }
@@ -355,30 +356,20 @@ impl Sensor {
         e.rule = rule;
         e.attitude = attitude;
         let n = r.len();
-        let nb = ws.batch.n_bands;
         let basis_x = &ws.batch.basis_x[..n];
         e.basis_x.clear();
         e.basis_x.extend_from_slice(basis_x);
         // Propagation k = -view; second basis axis y = k x x.
         e.basis_y.clear();
         e.basis_y.extend(ws.views.iter().zip(basis_x).map(|(v, x)| (-*v).cross(*x)));
-        e.a.resize(n, 0.0);
-        e.b1.resize(n, 0.0);
-        e.b2.resize(n, 0.0);
-        let (c0, c1) = (&ws.c0[..nb], &ws.c1[..nb]);
-        for (((s, a_out), b1_out), b2_out) in
-            ws.batch.s.chunks_exact(nb).zip(e.a.iter_mut()).zip(e.b1.iter_mut()).zip(e.b2.iter_mut())
-        {
-            let (mut a, mut b1, mut b2) = (0.0, 0.0, 0.0);
-            for ((sb, c0b), c1b) in s.iter().zip(c0).zip(c1) {
-                a += c0b * sb.x;
-                b1 += c1b * sb.y;
-                b2 += c1b * sb.z;
-            }
-            *a_out = a;
-            *b1_out = b1;
-            *b2_out = b2;
-        }
+        // a = sum_b c0_b S0_b, b1 = sum_b c1_b S1_b, b2 = sum_b c1_b S2_b (band-integrated by the
+        // light field itself: the spectral vectors are never stored).
+        e.a.clear();
+        e.a.extend_from_slice(&ws.batch.s0[..n]);
+        e.b1.clear();
+        e.b1.extend_from_slice(&ws.batch.s1[..n]);
+        e.b2.clear();
+        e.b2.extend_from_slice(&ws.batch.s2[..n]);
         k
     }
 
