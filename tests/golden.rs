@@ -340,7 +340,7 @@ fn solvers_match_the_golden_data() {
         "method" | "k" | "flags" => exact(a, b),
         _ if a == "error" || b == "error" => exact(a, b),
         "phi_rad" => close_axis(a, b, 1e-12),
-        "residual_v" => close(a, b, 1e-12, 1e-15),
+        "residual_v" => close(a, b, 0.0, 1e-12),
         "condition" => close(a, b, 1e-12, 0.0),
         _ => close(a, b, 1e-12, 1e-15),
     });

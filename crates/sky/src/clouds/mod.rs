@@ -75,12 +75,12 @@ mod noise;
 use std::f64::consts::PI;
 
 use glam::{DVec3, DVec4};
-use skypol_polar::{LightField, SpectralBands, StokesBatch};
+use skypol_polar::{LightField, SpectralBands, StokesBatch, WeightedBatch};
 
 use crate::error::{SkyError, check_range};
 use crate::solar_spectrum::f0_for_bands;
 use crate::sun::SunSource;
-use noise::{NoiseField, inv_norm_cdf};
+use noise::{Isa, NoiseField, inv_norm_cdf};
 
 /// Mean Earth radius, m (for the horizon distance of the layer).
 pub const EARTH_RADIUS_M: f64 = 6.371e6;
@@ -172,6 +172,8 @@ pub struct CloudLayer<F> {
     f_below: f64,
     r_max_m: f64,
     mu_min: f64,
+    /// The noise kernel version this CPU runs (all give the same bits).
+    isa: Isa,
 }
 
 impl<F: LightField> CloudLayer<F> {
@@ -196,6 +198,7 @@ impl<F: LightField> CloudLayer<F> {
             f_below: 1.0 - (-h / MOLECULAR_SCALE_HEIGHT_M).exp(),
             r_max_m,
             mu_min: h / (h * h + r_max_m * r_max_m).sqrt(),
+            isa: Isa::detect(),
         })
     }
 
@@ -273,7 +276,12 @@ impl<F: LightField> CloudLayer<F> {
             return 0.0;
         };
         let inv = 1.0 / self.params.horizontal_scale_m;
-        let n = self.noise.value(east_m * inv, north_m * inv);
+        self.tau_of_noise(threshold, self.noise.value(east_m * inv, north_m * inv))
+    }
+
+    /// tau_c where the noise field has the value `n` (0 at or below the cover threshold).
+    #[inline]
+    fn tau_of_noise(&self, threshold: f64, n: f64) -> f64 {
         if n <= threshold {
             return 0.0;
         }
@@ -296,15 +304,13 @@ impl<F: LightField> CloudLayer<F> {
         }
     }
 
-    /// Applies the layer to the inner field's bands `s` for the view `v`.
+    /// What the layer does to a view whose slant cosine is `mu` and whose cloud optical
+    /// thickness is `tau_c`: every Stokes component times `k`, plus `F0_b l_cloud` on S0
+    /// (module docs); `None` when the view is unchanged (a gap with the sun unshaded).
     #[inline]
-    fn apply(&self, fr: &Frame, v: DVec3, s: &mut [DVec4]) {
-        let Some(((e, n), mu)) = self.hit_point_m(v) else {
-            return;
-        };
-        let tau_c = self.tau_at_shifted(e - fr.shift_m.0, n - fr.shift_m.1);
+    fn factors(&self, fr: &Frame, tau_c: f64, mu: f64) -> Option<(f64, f64)> {
         if tau_c == 0.0 && fr.t_sun == 1.0 {
-            return;
+            return None;
         }
         let t_view = if tau_c > 0.0 { (-tau_c / mu).exp() } else { 1.0 };
         let k = fr.t_sun * self.f_below + t_view * (1.0 - self.f_below);
@@ -315,11 +321,78 @@ impl<F: LightField> CloudLayer<F> {
         } else {
             0.0
         };
-        for (x, f0) in s.iter_mut().zip(&self.f0) {
-            *x *= k;
-            x.x += f0 * l_cloud;
+        Some((k, l_cloud))
+    }
+
+    /// Applies the layer to the inner field's bands `s` for the view `v`.
+    #[inline]
+    fn apply(&self, fr: &Frame, v: DVec3, s: &mut [DVec4]) {
+        let Some(((e, n), mu)) = self.hit_point_m(v) else {
+            return;
+        };
+        let tau_c = self.tau_at_shifted(e - fr.shift_m.0, n - fr.shift_m.1);
+        if let Some((k, l_cloud)) = self.factors(fr, tau_c, mu) {
+            scale_bands(s, &self.f0, k, l_cloud);
         }
     }
+
+    /// The layer's factors `(view index, k, l_cloud)` for every changed view of a batch, with the
+    /// noise of all hit points evaluated at once ([`NoiseField::values_into`], bit-identical to
+    /// the per-view path of [`Self::apply`]).
+    fn batch_factors(&self, fr: &Frame, threshold: f64, views_world: &[DVec3], sc: &mut Scratch) {
+        sc.clear();
+        let inv = 1.0 / self.params.horizontal_scale_m;
+        for (i, v) in views_world.iter().enumerate() {
+            if let Some(((e, n), mu)) = self.hit_point_m(*v) {
+                sc.xs.push((e - fr.shift_m.0) * inv);
+                sc.ys.push((n - fr.shift_m.1) * inv);
+                sc.mu.push(mu);
+                sc.index.push(i);
+            }
+        }
+        sc.noise.resize(sc.xs.len(), 0.0);
+        self.noise.values_into(self.isa, &sc.xs, &sc.ys, &mut sc.noise);
+        for (k, &i) in sc.index.iter().enumerate() {
+            let tau_c = self.tau_of_noise(threshold, sc.noise[k]);
+            if let Some((f, l)) = self.factors(fr, tau_c, sc.mu[k]) {
+                sc.changed.push((i, f, l));
+            }
+        }
+    }
+}
+
+/// `S_b *= k`, `S0_b += F0_b l_cloud` for every band.
+#[inline]
+fn scale_bands(s: &mut [DVec4], f0: &[f64], k: f64, l_cloud: f64) {
+    for (x, f0) in s.iter_mut().zip(f0) {
+        *x *= k;
+        x.x += f0 * l_cloud;
+    }
+}
+
+/// Per-thread buffers of the batch path (no allocation per call once warm).
+#[derive(Default)]
+struct Scratch {
+    xs: Vec<f64>,
+    ys: Vec<f64>,
+    mu: Vec<f64>,
+    index: Vec<usize>,
+    noise: Vec<f64>,
+    changed: Vec<(usize, f64, f64)>,
+}
+
+impl Scratch {
+    fn clear(&mut self) {
+        self.xs.clear();
+        self.ys.clear();
+        self.mu.clear();
+        self.index.clear();
+        self.changed.clear();
+    }
+}
+
+thread_local! {
+    static SCRATCH: std::cell::RefCell<Scratch> = std::cell::RefCell::new(Scratch::default());
 }
 
 impl<F: LightField> LightField for CloudLayer<F> {
@@ -338,14 +411,44 @@ impl<F: LightField> LightField for CloudLayer<F> {
 
     fn eval_batch(&self, t_unix_s: f64, views_world: &[DVec3], out: &mut StokesBatch) {
         self.inner.eval_batch(t_unix_s, views_world, out);
-        if self.threshold.is_none() {
+        let Some(threshold) = self.threshold else {
             return;
-        }
+        };
         let fr = self.frame(t_unix_s);
         let nb = out.n_bands;
-        for (v, s) in views_world.iter().zip(out.s.chunks_exact_mut(nb)) {
-            self.apply(&fr, *v, s);
-        }
+        SCRATCH.with_borrow_mut(|sc| {
+            self.batch_factors(&fr, threshold, views_world, sc);
+            for &(i, k, l) in &sc.changed {
+                scale_bands(&mut out.s[i * nb..(i + 1) * nb], &self.f0, k, l);
+            }
+        });
+    }
+
+    /// Fused: the layer is linear in the inner field's bands (`S_b -> k S_b + F0_b l e_0`), so
+    /// the weighted sums of the inner field are scaled by `k` and S0 gains
+    /// `l sum_b w_s0[b] F0_b` (a reordered sum: equal to the spectral path to ~1e-16 relative).
+    fn eval_batch_weighted(
+        &self,
+        t_unix_s: f64,
+        views_world: &[DVec3],
+        w_s0: &[f64],
+        w_pol: &[f64],
+        out: &mut WeightedBatch,
+    ) {
+        self.inner.eval_batch_weighted(t_unix_s, views_world, w_s0, w_pol, out);
+        let Some(threshold) = self.threshold else {
+            return;
+        };
+        let fr = self.frame(t_unix_s);
+        let wf0: f64 = w_s0.iter().zip(&self.f0).map(|(w, f)| w * f).sum();
+        SCRATCH.with_borrow_mut(|sc| {
+            self.batch_factors(&fr, threshold, views_world, sc);
+            for &(i, k, l) in &sc.changed {
+                out.s0[i] = out.s0[i] * k + wf0 * l;
+                out.s1[i] *= k;
+                out.s2[i] *= k;
+            }
+        });
     }
 }
 

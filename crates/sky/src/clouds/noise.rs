@@ -14,6 +14,10 @@
 //!   1025 quantiles; [`NoiseField::cdf`] interpolates them. Thresholding at the quantile
 //!   1 - cover gives the configured cover fraction in expectation over the plane.
 
+#[path = "noise_batch.rs"]
+mod batch;
+pub(crate) use batch::Isa;
+
 /// Number of fBm octaves.
 pub(crate) const OCTAVES: u32 = 5;
 
@@ -142,6 +146,13 @@ impl NoiseField {
     #[inline]
     pub(crate) fn value(&self, x: f64, y: f64) -> f64 {
         fbm(&self.keys, x, y)
+    }
+
+    /// `out[i]` = the field at `(xs[i], ys[i])` for `i < out.len()`, bit-identical to
+    /// [`Self::value`], with the kernel version `isa` (from [`Isa::detect`]).
+    #[inline]
+    pub(crate) fn values_into(&self, isa: Isa, xs: &[f64], ys: &[f64], out: &mut [f64]) {
+        batch::fbm_batch_with(isa, &self.keys, xs, ys, out);
     }
 
     /// Empirical CDF F(value) in [0, 1] (linear between quantiles, 0 / 1 outside the sample).

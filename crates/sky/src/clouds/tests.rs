@@ -346,3 +346,40 @@ proptest! {
         prop_assert!((0.0..=1.0).contains(&s.dolp()));
     }
 }
+
+/// The batch path (noise of all hit points at once) equals the per-view path bit for bit, and
+/// the fused band-weighted path equals the spectral batch followed by the weighted sums to
+/// rounding (a reordered sum), with the sun both covered and uncovered.
+#[test]
+fn batch_and_weighted_paths_match_the_per_view_path() {
+    let l = layer(CloudParams { cover_fraction: 0.6, ..CloudParams::default() });
+    let vs = views(700, 89.9);
+    let nb = l.bands().len();
+    let w_s0: Vec<f64> = (0..nb).map(|b| 0.5 + b as f64).collect();
+    let w_pol: Vec<f64> = (0..nb).map(|b| 2.0 - 0.1 * b as f64).collect();
+    for covered in [false, true] {
+        let t = time_with_sun(&l, covered);
+        let mut batch = StokesBatch::default();
+        l.eval_batch(t, &vs, &mut batch);
+        let mut n_cloudy = 0;
+        for (i, v) in vs.iter().enumerate() {
+            let mut one = vec![DVec4::ZERO; nb];
+            let basis = l.eval(t, *v, &mut one);
+            assert_eq!(basis, batch.basis_x[i]);
+            assert_eq!(one.as_slice(), batch.bands_of(i), "view {i}");
+            n_cloudy += usize::from(l.optical_thickness_along(t, *v) > 0.0);
+        }
+        assert!(n_cloudy > 50 && n_cloudy < 650, "both cloud and gaps are exercised: {n_cloudy}");
+        let mut w = skypol_polar::WeightedBatch::default();
+        l.eval_batch_weighted(t, &vs, &w_s0, &w_pol, &mut w);
+        let mut want = skypol_polar::WeightedBatch::default();
+        want.set_from_spectral(&batch, &w_s0, &w_pol);
+        for i in 0..vs.len() {
+            let scale = want.s0[i].abs();
+            assert_eq!(w.basis_x[i], want.basis_x[i]);
+            for (got, exp) in [(w.s0[i], want.s0[i]), (w.s1[i], want.s1[i]), (w.s2[i], want.s2[i])] {
+                assert!((got - exp).abs() <= 1e-13 * scale, "view {i}: {got} vs {exp}");
+            }
+        }
+    }
+}
