@@ -1,55 +1,36 @@
-//! `sky.exr`: one part, five f32 channels `S0`, `S1`, `S2`, `DoP`, `AoP` (ZIP1 scan lines, lossless,
-//! readable by OpenEXR, tev and Python), the [`MapHeader`] as `Text` layer attributes.
+//! `sky.exr`: one part, five f32 channels `S0`, `S1`, `S2`, `DoP`, `AoP` (ZIPS scan lines, lossless,
+//! readable by OpenEXR, tev and Python), the [`MapHeader`] as `string` attributes in a fixed order.
+//!
+//! Written by skypol's own writer ([`crate::exr_write`]: parallel blocks, the same bytes for the same
+//! map), read back with the `exr` crate.
 
-use exr::meta::attribute::LineOrder;
-use exr::prelude::{
-    AnyChannel, AnyChannels, AttributeValue, Blocks, Compression, Encoding, FlatSamples, Image, Layer,
-    LayerAttributes, ReadChannels, ReadLayers, Text, WritableImage, read,
-};
+use exr::prelude::{AttributeValue, FlatSamples, ReadChannels, ReadLayers, read};
 use std::collections::BTreeMap;
 use std::io::Cursor;
 use std::result::Result;
 
 use crate::error::RenderError;
+use crate::exr_write::{ExrCompression, write_exr};
 use crate::header::MapHeader;
 use crate::map::SkyMap;
 
 /// The channel names, exactly as written.
 pub const CHANNEL_NAMES: [&str; 5] = ["S0", "S1", "S2", "DoP", "AoP"];
 
-/// The encoding: ZIP compression of single scan lines (OpenEXR's `ZIPS`), lossless. Measured on a
-/// 2048 px sky map of five f32 channels (84 MB raw), this machine, exr 1.74: ZIP1 2.1 s / 61.7 MB,
-/// ZIP16 (`Encoding::SMALL_LOSSLESS`) 7.7 s / 57.4 MB, PIZ 5.1 s / 44.0 MB, RLE 0.6 s / 83.9 MB:
-/// float noise compresses poorly, so the fastest real compression wins.
-pub const ENCODING: Encoding =
-    Encoding { compression: Compression::ZIP1, blocks: Blocks::ScanLines, line_order: LineOrder::Increasing };
+/// The compression of `sky.exr`: zlib of single scan lines (OpenEXR's `ZIPS`), lossless; see
+/// [`crate::exr_write`] for the sizes and costs of the alternatives.
+pub const COMPRESSION: ExrCompression = ExrCompression::Zips;
 
-fn text(s: &str) -> Result<Text, RenderError> {
-    Text::new_or_none(s).ok_or_else(|| RenderError::Exr(format!("attribute text is not Latin-1: {s:?}")))
+/// The text attributes of a map's file: `software` and the [`MapHeader`]'s attributes.
+pub fn exr_attributes(header: &MapHeader) -> Vec<(String, String)> {
+    let mut text: Vec<(String, String)> = header.attributes().into_iter().collect();
+    text.push(("software".into(), "skypol".into()));
+    text
 }
 
-/// Encodes a map and its header as an OpenEXR file in memory.
+/// Encodes a map and its header as an OpenEXR file in memory (the same bytes for the same input).
 pub fn encode_exr(map: &SkyMap, header: &MapHeader) -> Result<Vec<u8>, RenderError> {
-    let n = map.size_px;
-    if n == 0 {
-        return Err(RenderError::EmptyMap);
-    }
-    let data = [&map.s0, &map.s1, &map.s2, &map.dop, &map.aop];
-    let channels: Vec<AnyChannel<FlatSamples>> = CHANNEL_NAMES
-        .iter()
-        .zip(data)
-        .map(|(name, d)| AnyChannel::new(*name, FlatSamples::F32(d.clone())))
-        .collect();
-    let mut attrs = LayerAttributes::named("sky");
-    attrs.software_name = Some(text("skypol")?);
-    for (k, v) in header.attributes() {
-        attrs.other.insert(text(&k)?, AttributeValue::Text(text(&v)?));
-    }
-    let layer = Layer::new((n, n), attrs, ENCODING, AnyChannels::sort(channels.into()));
-    let image = Image::from_layer(layer);
-    let mut buf = Cursor::new(Vec::new());
-    image.write().to_buffered(&mut buf).map_err(|e| RenderError::Exr(e.to_string()))?;
-    Ok(buf.into_inner())
+    write_exr(map, &exr_attributes(header), COMPRESSION)
 }
 
 /// Decodes a file written by [`encode_exr`]: the map and the text attributes of its layer.
@@ -168,7 +149,7 @@ mod tests {
         let bytes = encode_exr(&sample_map(8), &MapHeader::default()).unwrap();
         let meta = exr::meta::MetaData::read_from_buffered(Cursor::new(&bytes), false).unwrap();
         assert_eq!(meta.headers.len(), 1, "one part");
-        assert_eq!(meta.headers[0].compression, Compression::ZIP1);
+        assert_eq!(meta.headers[0].compression, exr::prelude::Compression::ZIP1);
         assert!(!meta.headers[0].deep && meta.headers[0].blocks == exr::meta::BlockDescription::ScanLines);
         let mut names: Vec<String> =
             meta.headers[0].channels.list.iter().map(|c| c.name.to_string()).collect();

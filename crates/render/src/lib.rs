@@ -14,8 +14,9 @@
 //! ## Design decisions
 //! * Rows are rendered in parallel (rayon), one [`skypol_polar::LightField::eval_batch`] per row.
 //! * Encoders return bytes and do no file I/O, so that callers write them atomically
-//!   (`skypol_sim::io`); the EXR is one part with f32 channels (ZIP1 scan lines, lossless), custom metadata as
-//!   `Text` layer attributes.
+//!   (`skypol_sim::io`); the EXR is one part with f32 channels (ZIPS scan lines, lossless), custom
+//!   metadata as `string` attributes, written by skypol's own parallel writer ([`exr_write`]) in a
+//!   fixed attribute order (same map, same bytes), read with the `exr` crate.
 //! * Colormaps ([`colormap`]): viridis from its published table, a cyclic RGB-cosine wheel for AoP,
 //!   logarithmic grey tone mapping for radiance.
 #![deny(missing_docs)]
@@ -24,11 +25,13 @@
 pub mod colormap;
 pub mod error;
 pub mod exr_io;
+pub mod exr_write;
 pub mod fisheye;
 pub mod header;
 pub mod map;
 pub mod plot;
 pub mod preview;
+mod zlib_runs;
 
 pub use error::RenderError;
 pub use exr_io::{CHANNEL_NAMES, decode_exr, encode_exr};
