@@ -30,6 +30,7 @@
 
 mod geometry;
 pub mod ls;
+mod ls_batch;
 pub mod model;
 pub mod pair;
 mod solution;

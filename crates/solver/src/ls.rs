@@ -35,6 +35,7 @@
 use std::f64::consts::PI;
 
 use crate::geometry::{TWO_LN10, Trig, cond_from_normal, validate_units, validate_voltages};
+use crate::ls_batch;
 use crate::model::PolOpUnit;
 use crate::solution::{COND_LIMIT, MIN_DEGREE, Solution, SolveError, SolveFlags};
 
@@ -47,7 +48,12 @@ const STACK_UNITS: usize = 32;
 /// Angle in [0, pi) from r (eq. 9), folding -0 to +0.
 #[inline(always)]
 pub(crate) fn phi_from_r(r1: f64, r2: f64) -> f64 {
-    let phi = 0.5 * r2.atan2(r1);
+    fold_phi(0.5 * r2.atan2(r1))
+}
+
+/// `phi = atan2(r_2, r_1) / 2` in (-pi/2, pi/2] folded into [0, pi), -0 to +0 (branch-free).
+#[inline(always)]
+pub(crate) fn fold_phi(phi: f64) -> f64 {
     let p = if phi < 0.0 { phi + PI } else { phi };
     // A tiny negative angle plus pi rounds to pi itself: fold it to 0.
     (if p >= PI { 0.0 } else { p }) + 0.0
@@ -302,14 +308,41 @@ impl LsSolver {
         finish(ls_core(&self.trig, &q, None), v)
     }
 
+    /// [`Self::solve_unchecked`], not inlined (the lanes the batch kernel leaves to the scalar code).
+    #[inline(never)]
+    fn solve_scalar(&self, v: &[f64]) -> Solution {
+        self.solve_unchecked(v)
+    }
+
+    /// [`Self::solve_batch`] with a chosen compiled version of the three-unit kernel (tests).
+    #[cfg(test)]
+    pub(crate) fn solve_batch_isa(&self, isa: ls_batch::Isa, voltages_v: &[f64], out: &mut [Solution]) {
+        let t: &[Trig; 3] = match self.trig.as_slice().try_into() {
+            Ok(t) => t,
+            Err(_) => panic!("three units"),
+        };
+        assert_eq!(voltages_v.len(), 3 * out.len());
+        ls_batch::solve3(isa, t, voltages_v, out, &|v| self.solve_scalar(v));
+    }
+
     /// Solves `out.len()` samples stored row-major in `voltages_v` (`n_units` bias-corrected
     /// voltages per sample), without allocation (for N <= 32 units). A sample with a NaN or
     /// infinite voltage gets a NaN solution flagged [`SolveFlags::NONFINITE_INPUT`]; the call only
     /// fails when the lengths do not match.
+    ///
+    /// Three units (the paper's sensor) take a vectorised kernel (8 samples at a time, AVX2 when
+    /// the CPU has it) with the vectorisable `exp` and `atan2` of `skypol_vmath`: its results agree
+    /// with [`Self::solve`] to ~1e-14 (tested to 1e-12) with identical flags, and are the same on
+    /// every CPU and at any batch split (see `ls_batch.rs`). Other unit counts use [`Self::solve`]'s
+    /// code per sample.
     pub fn solve_batch(&self, voltages_v: &[f64], out: &mut [Solution]) -> Result<(), SolveError> {
         let n = self.trig.len();
         if voltages_v.len() != out.len() * n {
             return Err(SolveError::LengthMismatch { voltages: voltages_v.len(), units: out.len() * n });
+        }
+        if let Ok(t) = <&[Trig; 3]>::try_from(self.trig.as_slice()) {
+            ls_batch::solve3(ls_batch::Isa::detect(), t, voltages_v, out, &|v| self.solve_scalar(v));
+            return Ok(());
         }
         for (v, o) in voltages_v.chunks_exact(n).zip(out.iter_mut()) {
             *o = self.solve_unchecked(v);

@@ -204,7 +204,11 @@ fn batch_matches_single_and_flags_nan() {
         if k == 7 || k == 9 {
             assert!(o.flags.contains(SolveFlags::NONFINITE_INPUT) && o.phi_rad.is_nan());
         } else {
-            assert_eq!(*o, solve_ls(&v[3 * k..3 * k + 3], &units).unwrap());
+            // The three-unit kernel agrees with the scalar solve to 1e-12 (ls_batch.rs).
+            let s = solve_ls(&v[3 * k..3 * k + 3], &units).unwrap();
+            assert_eq!(o.flags, s.flags);
+            assert!((o.phi_rad - s.phi_rad).abs() < 1e-12 && (o.d - s.d).abs() < 1e-12, "{o:?} {s:?}");
+            assert!((o.residual - s.residual).abs() < 1e-12 && (o.condition - s.condition).abs() < 1e-12);
         }
     }
     assert!(solver.solve_batch(&v[..10], &mut out[..3]).is_err());

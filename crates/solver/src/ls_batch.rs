@@ -1,0 +1,229 @@
+//! The vectorised least-squares batch kernel for three units (the paper's sensor), used by
+//! [`crate::LsSolver::solve_batch`].
+//!
+//! Same formulas as the scalar fast path of `ls.rs` (`ls_core` with the closed-form 2 x 2 normal
+//! equations, `cond_from_normal`, `finish_core`, `rms_voltage_residual`, `phi_from_r`, the flags),
+//! in the same order of operations, evaluated for [`LANES`] samples at once over lane arrays
+//! (structure of arrays deinterleaved from the row-major voltages), branch-free, so that LLVM
+//! vectorises every loop. The only differences from the scalar path are the two elementary
+//! functions: `R_i = 10^(2V_i)` uses [`skypol_vmath::exp`] and eq. (9) uses
+//! [`skypol_vmath::atan2`] (each within a stated ulp bound of libm), so a fast-path solution
+//! agrees with [`crate::LsSolver::solve`] to ~1e-14 (the fast path keeps cond(A) <= 16, which
+//! amplifies the ulp-level differences of R_i at most 16^2-fold).
+//!
+//! Lanes the fast path does not decide are **redone by the scalar code**, so that they get
+//! exactly the scalar result (flags, QR fallback, NaN handling):
+//! * a non-finite voltage ([`SolveFlags::NONFINITE_INPUT`]);
+//! * cond(A) above 16 or NaN (the normal equations' error grows as cond^2: above 16 the two
+//!   paths could differ by more than ~1e-13; the scalar path switches to QR above `QR_COND`);
+//! * a non-finite `r` (SINGULAR) or residual (RESIDUAL_OVERFLOW);
+//! * a residual denominator `|R_i (1 + d cos(2phi - 2a_i2))| < 0.05` (d > 0.95 near a unit's
+//!   extreme, or a voltage far below the model's range: the first-order residual amplifies the
+//!   ~1e-14 difference of `r` by `1 / |...|`);
+//! * `d` within 1e-12 of 1 or within 1e-14 of [`MIN_DEGREE`] (a flag threshold: the ~1e-14
+//!   difference must not flip `DEGREE_ABOVE_ONE` or `LOW_DEGREE`);
+//! * `r_1 > 0` and `|r_2| <= 1e-10 r_1` (phi within 5e-11 rad of 0: the scalar and vectorised
+//!   angles could fall on the two sides of the wrap 0 / pi).
+//!
+//! A sample's result therefore depends only on its own voltages, never on its position in the
+//! batch: a partial chunk at the end is padded (with zero voltages) to a full one, not solved by
+//! another code path. The kernel is compiled twice, plainly and with AVX2 enabled
+//! (`#[target_feature(enable = "avx2")]`, chosen at run time); both use only IEEE basic
+//! operations (no FMA), so they give the same bits (tested).
+
+use crate::geometry::{TWO_LN10, Trig, cond_from_normal};
+use crate::ls::{QR_COND, fold_phi};
+use crate::solution::{COND_LIMIT, MIN_DEGREE, Solution, SolveFlags};
+
+/// Samples per chunk (8 f64 = one AVX-512 vector, two AVX2 vectors).
+pub(crate) const LANES: usize = 8;
+
+/// Units of the specialised kernel.
+const N: usize = 3;
+
+/// cond(A) above which a lane is redone by the scalar code. Below [`QR_COND`] (so the scalar
+/// path, too, solves these lanes by the normal equations), and small enough that the two paths
+/// agree to ~cond^2 x 1e-16 = 3e-14 even for inconsistent samples (the normal equations amplify
+/// the ulp-level differences of `R_i` by up to cond^2 when the residual is large). The bench's
+/// and the paper's well-spread units give cond 1.5-12 for d <= 0.9.
+const REDO_COND: f64 = 16.0;
+const _: () = assert!(REDO_COND < QR_COND);
+
+/// Smallest `|R_i (1 + d cos(2phi - 2a_i2))|` (the residual's denominator over `2 ln 10`; equal to
+/// `1 + d cos(2phi - 2a_i1) >= 1 - d` at an exact solution) the fast path keeps.
+const DEN_MIN: f64 = 0.05;
+
+/// Which compiled version of the kernel to run.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum Isa {
+    /// Baseline x86-64 (SSE2) or the target's default.
+    Plain,
+    /// x86-64 with AVX2 (run-time detected).
+    #[cfg(target_arch = "x86_64")]
+    Avx2,
+}
+
+impl Isa {
+    /// The best version this CPU runs.
+    pub(crate) fn detect() -> Self {
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx2") {
+            return Isa::Avx2;
+        }
+        Isa::Plain
+    }
+}
+
+/// Solves `out.len()` samples of three units (`v`: row-major, `3 out.len()` voltages). `scalar`
+/// solves one sample with the scalar code (for the lanes the fast path leaves, see the module
+/// documentation). Lengths are checked by the caller.
+pub(crate) fn solve3(
+    isa: Isa,
+    trig: &[Trig; N],
+    v: &[f64],
+    out: &mut [Solution],
+    scalar: &dyn Fn(&[f64]) -> Solution,
+) {
+    match isa {
+        Isa::Plain => solve3_plain(trig, v, out, scalar),
+        #[cfg(target_arch = "x86_64")]
+        Isa::Avx2 => {
+            // SAFETY: `Isa::Avx2` is only constructed after `is_x86_feature_detected!("avx2")`
+            // (in `Isa::detect`, or by tests that check it first).
+            unsafe { solve3_avx2(trig, v, out, scalar) }
+        }
+    }
+}
+
+#[inline(never)]
+fn solve3_plain(trig: &[Trig; N], v: &[f64], out: &mut [Solution], scalar: &dyn Fn(&[f64]) -> Solution) {
+    solve3_impl(trig, v, out, scalar)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+#[inline(never)]
+unsafe fn solve3_avx2(
+    trig: &[Trig; N],
+    v: &[f64],
+    out: &mut [Solution],
+    scalar: &dyn Fn(&[f64]) -> Solution,
+) {
+    solve3_impl(trig, v, out, scalar)
+}
+
+/// The chunk loop: full chunks straight from `v`, the tail padded.
+#[inline(always)]
+fn solve3_impl(trig: &[Trig; N], v: &[f64], out: &mut [Solution], scalar: &dyn Fn(&[f64]) -> Solution) {
+    let mut lanes = LaneOut::default();
+    let mut vin = v.chunks_exact(N * LANES);
+    let mut o = out.chunks_exact_mut(LANES);
+    for (vc, oc) in (&mut vin).zip(&mut o) {
+        let vc: &[f64; N * LANES] = match vc.try_into() {
+            Ok(a) => a,
+            Err(_) => unreachable!("chunks_exact"),
+        };
+        kernel3(trig, vc, &mut lanes);
+        store(&lanes, vc, oc, scalar);
+    }
+    let (vt, ot) = (vin.remainder(), o.into_remainder());
+    if !ot.is_empty() {
+        let mut pad = [0.0; N * LANES];
+        pad[..vt.len()].copy_from_slice(vt);
+        kernel3(trig, &pad, &mut lanes);
+        store(&lanes, &pad, ot, scalar);
+    }
+}
+
+/// Fast-path results of one chunk, one entry per lane.
+#[derive(Default)]
+struct LaneOut {
+    phi: [f64; LANES],
+    d: [f64; LANES],
+    residual: [f64; LANES],
+    condition: [f64; LANES],
+    flags: [u8; LANES],
+    /// The lane is redone by the scalar code.
+    redo: [bool; LANES],
+}
+
+/// Writes the lanes of a chunk (the first `oc.len()`), redoing the flagged ones by `scalar`.
+#[inline(always)]
+fn store(l: &LaneOut, v: &[f64; N * LANES], oc: &mut [Solution], scalar: &dyn Fn(&[f64]) -> Solution) {
+    for (k, o) in oc.iter_mut().enumerate() {
+        *o = if l.redo[k] {
+            scalar(&v[N * k..N * k + N])
+        } else {
+            Solution {
+                phi_rad: l.phi[k],
+                d: l.d[k],
+                residual: l.residual[k],
+                condition: l.condition[k],
+                flags: SolveFlags(l.flags[k]),
+            }
+        };
+    }
+}
+
+/// The fast path of [`crate::ls`] for one chunk of [`LANES`] samples, every lane at once.
+#[inline(always)]
+fn kernel3(t: &[Trig; N], v: &[f64; N * LANES], out: &mut LaneOut) {
+    // R_i = 10^(2 V_i) over the flat chunk (contiguous: one vector loop).
+    let mut qf = [0.0; N * LANES];
+    for (q, &x) in qf.iter_mut().zip(v) {
+        *q = skypol_vmath::exp(TWO_LN10 * x);
+    }
+    for l in 0..LANES {
+        let (v0, v1, v2) = (v[N * l], v[N * l + 1], v[N * l + 2]);
+        let q = [qf[N * l], qf[N * l + 1], qf[N * l + 2]];
+        let finite_in = v0.is_finite() & v1.is_finite() & v2.is_finite();
+        // Normal equations (ls_core, weights 1, rows in unit order).
+        let (mut s11, mut s12, mut s22, mut b1, mut b2) = (0.0, 0.0, 0.0, 0.0, 0.0);
+        for k in 0..N {
+            let (a1, a2, y) = t[k].row(q[k]);
+            s11 += a1 * a1;
+            s12 += a1 * a2;
+            s22 += a2 * a2;
+            b1 += a1 * y;
+            b2 += a2 * y;
+        }
+        let det = s11 * s22 - s12 * s12;
+        let condition = cond_from_normal(s11, s12, s22);
+        let r1 = (s22 * b1 - s12 * b2) / det;
+        let r2 = (s11 * b2 - s12 * b1) / det;
+        // finish_core.
+        let d = (r1 * r1 + r2 * r2).sqrt();
+        let mut acc = 0.0;
+        let mut den_ok = true;
+        for k in 0..N {
+            let e = t[k].voltage_residual(q[k], r1, r2);
+            acc += e * e;
+            den_ok &= (q[k] * (1.0 + r1 * t[k].c2 + r2 * t[k].s2)).abs() >= DEN_MIN;
+        }
+        let residual = (acc / N as f64).sqrt();
+        let phi = fold_phi(0.5 * skypol_vmath::atan2(r2, r1));
+        // SolveFlags::of, branch-free.
+        let flags = ((condition > COND_LIMIT) as u8 * SolveFlags::ILL_CONDITIONED.0)
+            | ((d < MIN_DEGREE) as u8 * SolveFlags::LOW_DEGREE.0)
+            | ((d > 1.0) as u8 * SolveFlags::DEGREE_ABOVE_ONE.0);
+        let decided = finite_in
+            & (condition <= REDO_COND)
+            & r1.is_finite()
+            & r2.is_finite()
+            & residual.is_finite()
+            & den_ok
+            & ((d - 1.0).abs() >= 1e-12)
+            & ((d - MIN_DEGREE).abs() >= 1e-14)
+            & !((r1 > 0.0) & (r2.abs() <= 1e-10 * r1));
+        out.phi[l] = phi;
+        out.d[l] = d;
+        out.residual[l] = residual;
+        out.condition[l] = condition;
+        out.flags[l] = flags;
+        out.redo[l] = !decided;
+    }
+}
+
+#[cfg(test)]
+#[path = "ls_batch_tests.rs"]
+mod tests;
