@@ -30,6 +30,7 @@ pub mod error;
 pub mod optical_depth;
 pub mod radiance;
 pub mod rayleigh;
+mod rayleigh_kernel;
 pub mod sky_params;
 pub mod sky_rayleigh;
 pub mod solar_spectrum;

@@ -64,7 +64,10 @@ impl DividedExp {
         Self { a, exp_neg_a: (-a).exp() }
     }
 
-    /// E(a, b) for `b >= 0`.
+    /// E(a, b) for `b >= 0`. exp(-b) is [`skypol_vmath::exp`] (<= 1 ulp), as in the vectorised
+    /// Rayleigh kernel, so that the scalar and batch paths of the sky models agree; near the
+    /// series switch the difference amplifies it by exp(-a) / |exp(-a) - exp(-b)| <= ~100: within
+    /// ~1e-14 relative of the exact divided difference.
     #[inline(always)]
     pub fn eval(&self, b: f64) -> f64 {
         let x = b - self.a;
@@ -75,7 +78,7 @@ impl DividedExp {
                     + x * (1.0 / 6.0 + x * (-1.0 / 24.0 + x * (1.0 / 120.0 + x * (-1.0 / 720.0)))));
             self.exp_neg_a * h
         } else {
-            (self.exp_neg_a - (-b).exp()) / x
+            (self.exp_neg_a - skypol_vmath::exp(-b)) / x
         }
     }
 }

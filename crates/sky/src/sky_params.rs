@@ -51,17 +51,6 @@ impl SkyParams {
     }
 }
 
-/// One band's constants at one sun position, packed together for the per-direction loop.
-#[derive(Clone, Copy, Debug)]
-pub(crate) struct PreparedBand {
-    /// F0 w norm tau / (4 pi) ([`BandRadiance::amp`]).
-    pub(crate) amp: f64,
-    /// Optical depth.
-    pub(crate) tau: f64,
-    /// E(tau / mu0, .).
-    pub(crate) e: DividedExp,
-}
-
 /// Per-band constants of the single-scatter radiance: F0 w P11-normalisation tau / (4 pi) and tau.
 #[derive(Clone, Debug, PartialEq)]
 pub(crate) struct BandRadiance {
@@ -95,16 +84,6 @@ impl BandRadiance {
             .map(|(f, t)| f * params.albedo * phase.norm() * t / (4.0 * std::f64::consts::PI))
             .collect();
         Ok(Self { phase, tau, amp, f0 })
-    }
-
-    /// Per-time constants of each band (mu0 > 0) in one record per band, into `out`.
-    pub(crate) fn prepare_bands(&self, mu0: f64, out: &mut Vec<PreparedBand>) {
-        out.clear();
-        out.extend(self.tau.iter().zip(&self.amp).map(|(&tau, &amp)| PreparedBand {
-            amp,
-            tau,
-            e: DividedExp::new(tau / mu0),
-        }));
     }
 
     /// Per-time divided differences E(tau/mu0, .) of each band (mu0 > 0), into `out`.

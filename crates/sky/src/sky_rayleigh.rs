@@ -17,13 +17,20 @@
 //! e_m = (s x v)_z = s_x v_y - s_y v_x and e_y = s_z - c v_z, with e_m^2 + e_y^2 = (1 - c^2) q.
 //! Hence S1 = S0 DoP cos 2chi = A G d_max f (e_m^2 - e_y^2) / q and S2 = A G d_max f 2 e_m e_y / q,
 //! where S0 = A G (1 + f c^2): the sin^2 gamma of the DoP cancels the one of cos 2chi, leaving one
-//! division per direction (1/q) besides 1/mu, and one `exp` per band ([`DividedExp`]).
+//! division per direction (1/q) besides 1/mu, and one `exp` per band (`DividedExp`).
+//!
+//! `eval_batch`, `eval` and `eval_batch_weighted` run the vectorised kernel of
+//! `rayleigh_kernel.rs` (8 directions per chunk, selects instead of branches, `skypol_vmath::exp`,
+//! a plain and an AVX2 build chosen at run time); the scalar `geometry` below is its reference
+//! in the tests. The weighted form never stores the bands: per band only g_b, then
+//! S0 = ang sum_b w_s0[b] g_b, S1 = s1 sum_b w_pol[b] g_b, S2 = s2 sum_b w_pol[b] g_b.
 
 use glam::{DVec3, DVec4};
-use skypol_polar::{LightField, SpectralBands, StokesBatch, meridian_basis};
+use skypol_polar::light::check_weights;
+use skypol_polar::{LightField, SpectralBands, StokesBatch, WeightedBatch};
 
 use crate::error::SkyError;
-use crate::radiance::DividedExp;
+use crate::rayleigh_kernel::{self, BatchConsts, Isa, WeightedOut};
 use crate::sky_params::{BandRadiance, SkyParams};
 use crate::sun::{Site, SunPosition, SunSource};
 
@@ -100,11 +107,12 @@ impl RayleighSky {
 
     /// The band-independent part of one direction: its meridian basis and, when the sky is lit
     /// there, `(ang, s1, s2, inv_mu)` with S_b = g_b (ang, s1, s2) and g_b = amp_b E_b / mu.
-    #[inline(always)]
-    fn geometry(&self, sun: DVec3, v: DVec3) -> (DVec3, Option<[f64; 4]>) {
+    /// The scalar form of the kernel's geometry (`rayleigh_kernel`), kept as the test reference.
+    #[cfg(test)]
+    pub(crate) fn geometry(&self, sun: DVec3, v: DVec3) -> (DVec3, Option<[f64; 4]>) {
         let vz = v.z;
         if !(vz > 0.0 && sun.z > 0.0) {
-            return (meridian_basis(v), None);
+            return (skypol_polar::meridian_basis(v), None);
         }
         let c = sun.dot(v);
         let q = v.x * v.x + v.y * v.y;
@@ -127,50 +135,90 @@ impl RayleighSky {
     }
 }
 
+impl RayleighSky {
+    /// Runs `f` with the per-time constants of the kernels (sun, per-band SoA arrays; kept on the
+    /// stack for up to 64 bands).
+    #[inline]
+    fn with_consts<R>(&self, t_unix_s: f64, f: impl FnOnce(&BatchConsts<'_>) -> R) -> R {
+        const STACK_BANDS: usize = 64;
+        let sun = self.sun.dir_at(t_unix_s);
+        let nb = self.bands.len();
+        let mu0 = sun.z;
+        let sun_up = mu0 > 0.0;
+        let fill = |a: &mut [f64], ea: &mut [f64]| {
+            if sun_up {
+                for ((a, ea), tau) in a.iter_mut().zip(ea.iter_mut()).zip(&self.rad.tau) {
+                    // As DividedExp::new(tau / mu0).
+                    *a = tau / mu0;
+                    *ea = (-*a).exp();
+                }
+            }
+        };
+        let (mut a_stack, mut ea_stack) = ([0.0; STACK_BANDS], [0.0; STACK_BANDS]);
+        let (mut a_heap, mut ea_heap) = (Vec::new(), Vec::new());
+        let (a, ea) = if nb <= STACK_BANDS {
+            (&mut a_stack[..nb], &mut ea_stack[..nb])
+        } else {
+            a_heap.resize(nb, 0.0);
+            ea_heap.resize(nb, 0.0);
+            (&mut a_heap[..], &mut ea_heap[..])
+        };
+        fill(a, ea);
+        let fph = self.rad.phase.f();
+        let consts = BatchConsts {
+            sun,
+            sun_up,
+            f: fph,
+            dmf: self.params.d_max * fph,
+            amp: &self.rad.amp,
+            tau: &self.rad.tau,
+            a,
+            exp_neg_a: ea,
+        };
+        f(&consts)
+    }
+}
+
 impl LightField for RayleighSky {
     fn bands(&self) -> &SpectralBands {
         &self.bands
     }
 
+    /// One direction through the batch kernel (so that single and batch evaluations agree bit for
+    /// bit).
     fn eval(&self, t_unix_s: f64, view_world: DVec3, s_out: &mut [DVec4]) -> DVec3 {
-        let sun = self.sun.dir_at(t_unix_s);
-        let (basis, geom) = self.geometry(sun, view_world);
-        match geom {
-            Some([ang, s1, s2, inv_mu]) => {
-                let mu0 = sun.z;
-                for ((o, amp), tau) in s_out.iter_mut().zip(&self.rad.amp).zip(&self.rad.tau) {
-                    let g = amp * inv_mu * DividedExp::new(tau / mu0).eval(tau * inv_mu);
-                    *o = DVec4::new(g * ang, g * s1, g * s2, 0.0);
-                }
-            }
-            None => s_out.fill(DVec4::ZERO),
-        }
-        basis
+        let nb = self.bands.len();
+        let mut basis = [DVec3::X];
+        self.with_consts(t_unix_s, |c| {
+            rayleigh_kernel::spectral(Isa::detect(), c, &[view_world], &mut basis, &mut s_out[..nb])
+        });
+        basis[0]
     }
 
     fn eval_batch(&self, t_unix_s: f64, views_world: &[DVec3], out: &mut StokesBatch) {
         let nb = self.bands.len();
         out.resize(views_world.len(), nb);
-        let sun = self.sun.dir_at(t_unix_s);
-        let mut prepared = Vec::with_capacity(nb);
-        if sun.z > 0.0 {
-            self.rad.prepare_bands(sun.z, &mut prepared);
-        }
-        let prepared = &prepared[..];
-        for ((v, basis), s) in views_world.iter().zip(out.basis_x.iter_mut()).zip(out.s.chunks_exact_mut(nb))
-        {
-            let (b, geom) = self.geometry(sun, *v);
-            *basis = b;
-            match geom {
-                Some([ang, s1, s2, inv_mu]) => {
-                    for (o, pb) in s.iter_mut().zip(prepared) {
-                        let g = pb.amp * inv_mu * pb.e.eval(pb.tau * inv_mu);
-                        *o = DVec4::new(g * ang, g * s1, g * s2, 0.0);
-                    }
-                }
-                None => s.fill(DVec4::ZERO),
-            }
-        }
+        self.with_consts(t_unix_s, |c| {
+            rayleigh_kernel::spectral(Isa::detect(), c, views_world, &mut out.basis_x, &mut out.s)
+        });
+    }
+
+    /// Fused: per band only g_b; S0 = ang sum_b w_s0[b] g_b, S1 = s1 sum_b w_pol[b] g_b, S2 likewise.
+    fn eval_batch_weighted(
+        &self,
+        t_unix_s: f64,
+        views_world: &[DVec3],
+        w_s0: &[f64],
+        w_pol: &[f64],
+        out: &mut WeightedBatch,
+    ) {
+        check_weights(self.bands.len(), w_s0, w_pol);
+        out.resize(views_world.len());
+        let mut o =
+            WeightedOut { basis: &mut out.basis_x, s0: &mut out.s0, s1: &mut out.s1, s2: &mut out.s2 };
+        self.with_consts(t_unix_s, |c| {
+            rayleigh_kernel::weighted(Isa::detect(), c, views_world, w_s0, w_pol, &mut o)
+        });
     }
 }
 

@@ -249,3 +249,159 @@ proptest! {
         prop_assert!(dop <= d_max * (1.0 - rho) / (1.0 + rho) + 1e-12);
     }
 }
+
+/// The divided difference of the previous implementation (`DividedExp` with libm's `exp`).
+fn reference_divided_exp(a: f64, b: f64) -> f64 {
+    let x = b - a;
+    let exp_neg_a = (-a).exp();
+    if x.abs() < 1e-2 {
+        let h = 1.0
+            + x * (-1.0 / 2.0 + x * (1.0 / 6.0 + x * (-1.0 / 24.0 + x * (1.0 / 120.0 + x * (-1.0 / 720.0)))));
+        exp_neg_a * h
+    } else {
+        (exp_neg_a - (-b).exp()) / x
+    }
+}
+
+/// The scalar formulas of the previous implementation (libm `exp`, `DividedExp`,
+/// `meridian_basis` where unlit): the reference of the vectorised kernel.
+fn reference_eval(s: &RayleighSky, t: f64, v: DVec3, out: &mut [DVec4]) -> DVec3 {
+    let sun = s.sun.dir_at(t);
+    let (basis, geom) = s.geometry(sun, v);
+    match geom {
+        Some([ang, s1, s2, inv_mu]) => {
+            let mu0 = sun.z;
+            for ((o, amp), tau) in out.iter_mut().zip(&s.rad.amp).zip(&s.rad.tau) {
+                let g = amp * inv_mu * reference_divided_exp(tau / mu0, tau * inv_mu);
+                *o = DVec4::new(g * ang, g * s1, g * s2, 0.0);
+            }
+        }
+        None => out.fill(DVec4::ZERO),
+    }
+    basis
+}
+
+/// Views covering the kernel's cases: random over the sphere (above and below the horizon),
+/// the horizon itself, grazing views, the exact zenith and nadir, views within ZENITH_Q of the
+/// zenith and just outside it, views at mu = mu0 exactly and within the series switch of it,
+/// the sun itself; 203 of them (not a multiple of the 8 lanes).
+fn kernel_views(s: &RayleighSky) -> Vec<DVec3> {
+    let sun = s.sun_at(0.0).dir_world();
+    let mut v: Vec<DVec3> = (0..150)
+        .map(|i| {
+            let zen = (i as f64 * 0.4471).rem_euclid(1.0) * 180.0;
+            dir(zen, i as f64 * 37.3)
+        })
+        .collect();
+    let tiny = 1e-13; // q = 1e-26 < ZENITH_Q
+    v.extend([
+        DVec3::Z,
+        -DVec3::Z,
+        DVec3::new(tiny, 0.0, 1.0),
+        DVec3::new(0.0, -tiny, 1.0),
+        DVec3::new(1e-11, 2e-11, 1.0), // q = 5e-22 > ZENITH_Q
+        DVec3::new(0.6, 0.8, 0.0),
+        DVec3::new(-0.8, 0.6, -0.0),
+        dir(90.0 - 1e-7, 30.0),
+        dir(89.9, 200.0),
+        sun,
+        DVec3::new(-sun.x, -sun.y, sun.z), // mu = mu0 exactly, opposite azimuth
+        DVec3::new(sun.y, -sun.x, sun.z),
+    ]);
+    // mu near mu0: |tau/mu - tau/mu0| around the 1e-2 series switch and far below it.
+    let zen0 = sun.z.acos().to_degrees();
+    for (k, dz) in [1e-9, 1e-5, 1e-3, 0.05, 0.3, 1.0, 3.0, 8.0, 15.0, 25.0].iter().enumerate() {
+        v.push(dir(zen0 + dz, k as f64 * 33.0));
+        v.push(dir(zen0 - dz, k as f64 * 71.0 + 5.0));
+        v.push(dir(zen0 + 0.5 * dz, k as f64 * 11.0 + 2.0));
+        v.push(dir(zen0 - 0.5 * dz, k as f64 * 19.0 + 1.0));
+    }
+    v.push(dir(33.0, 1.0));
+    assert_eq!(v.len(), 203);
+    v
+}
+
+fn bands_n(n: usize) -> SpectralBands {
+    if n == 1 {
+        SpectralBands::single(450.0).unwrap()
+    } else {
+        SpectralBands::uniform(400.0, 950.0, n).unwrap()
+    }
+}
+
+/// The vectorised kernel equals the previous scalar formulas to 1e-13 relative (of S0), for
+/// 1, 8 and 55 bands, suns high, low and below the horizon; bases within 1e-15.
+#[test]
+fn kernel_matches_the_scalar_reference() {
+    for (sun_zen, sun_az) in [(40.0, 135.0), (85.0, 300.0), (0.0, 0.0), (89.99, 10.0), (100.0, 20.0)] {
+        for nb in [1, 8, 55] {
+            let s = sky_with(sun_zen, sun_az, 0.7, RHO_AIR_BODHAINE_1999, bands_n(nb));
+            let views = kernel_views(&s);
+            let mut batch = StokesBatch::default();
+            s.eval_batch(0.0, &views, &mut batch);
+            let mut want = vec![DVec4::ZERO; nb];
+            let mut single = vec![DVec4::ZERO; nb];
+            for (i, v) in views.iter().enumerate() {
+                let basis = reference_eval(&s, 0.0, *v, &mut want);
+                let got = batch.bands_of(i);
+                assert!(
+                    (basis - batch.basis_x[i]).length() <= 1e-15,
+                    "sun {sun_zen} view {v}: basis {basis} vs {}",
+                    batch.basis_x[i]
+                );
+                for (a, b) in want.iter().zip(got) {
+                    let tol = 1e-13 * a.x.abs();
+                    assert!(
+                        (*a - *b).abs().max_element() <= tol,
+                        "sun {sun_zen} nb {nb} view {v}: {a} vs {b}"
+                    );
+                    assert!(b.is_finite() && b.w == 0.0);
+                    if a.x == 0.0 {
+                        // Unlit: +0 as the reference; lit with an underflowed g: its signed zeros.
+                        assert_eq!(b.to_array().map(f64::to_bits), a.to_array().map(f64::to_bits), "{v}");
+                    }
+                }
+                // Single evaluations go through the same kernel: the same bits.
+                let basis1 = s.eval(0.0, *v, &mut single);
+                assert_eq!(basis1, batch.basis_x[i], "sun {sun_zen} nb {nb} i {i} view {v:?}");
+                assert_eq!(&single[..], got);
+            }
+        }
+    }
+}
+
+/// The plain and the AVX2 build of the kernels give the same bits (no FMA, IEEE operations only).
+#[test]
+fn plain_and_avx2_kernels_are_bit_identical() {
+    use crate::rayleigh_kernel::{Isa, WeightedOut, spectral, weighted};
+    #[cfg(target_arch = "x86_64")]
+    if !std::arch::is_x86_feature_detected!("avx2") {
+        eprintln!("no AVX2 on this CPU: only the plain kernel is checked");
+    }
+    for nb in [1, 3, 8, 55] {
+        let s = sky_with(52.0, 240.0, 0.75, RHO_AIR_BODHAINE_1999, bands_n(nb));
+        let mut views = kernel_views(&s);
+        views.extend((0..2000).map(|i| dir((i as f64 * 0.618).rem_euclid(1.0) * 91.0, i as f64 * 7.7)));
+        let n = views.len();
+        let w0: Vec<f64> = (0..nb).map(|b| 0.3 + b as f64 * 0.01).collect();
+        let wp: Vec<f64> = (0..nb).map(|b| 1.0 - b as f64 * 0.005).collect();
+        let run = |isa: Isa| {
+            let mut basis = vec![DVec3::ZERO; n];
+            let mut st = vec![DVec4::ZERO; n * nb];
+            let (mut wb, mut s0, mut s1, mut s2) =
+                (vec![DVec3::ZERO; n], vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+            s.with_consts(0.0, |c| {
+                spectral(isa, c, &views, &mut basis, &mut st);
+                let mut o = WeightedOut { basis: &mut wb, s0: &mut s0, s1: &mut s1, s2: &mut s2 };
+                weighted(isa, c, &views, &w0, &wp, &mut o);
+            });
+            let bits = |x: &[f64]| x.iter().map(|v| v.to_bits()).collect::<Vec<_>>();
+            let flat: Vec<f64> =
+                st.iter().flat_map(|v| v.to_array()).chain(basis.iter().flat_map(|v| v.to_array())).collect();
+            (bits(&flat), bits(&s0), bits(&s1), bits(&s2), wb == basis)
+        };
+        let (plain, avx2) = (run(Isa::Plain), run(Isa::Avx2));
+        assert!(plain.4 && avx2.4);
+        assert!(plain == avx2, "{nb} bands: the two builds differ");
+    }
+}

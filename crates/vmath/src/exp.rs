@@ -8,8 +8,8 @@
 //!    of t's representation are k itself, so no float-to-integer conversion is needed.
 //! 2. r = x - k ln 2 with Cody & Waite's two-constant ln 2 (fdlibm's `ln2_hi` has 21 trailing zero
 //!    bits, so k ln2_hi is exact for |k| < 2^21): |r| <= ln(2)/2 (+ rounding).
-//! 3. e^r = 1 + r + r^2 Q(r), Q a degree-10 Chebyshev fit of (e^r - 1 - r) / r^2 on
-//!    [-ln2/2, ln2/2] (mpmath `chebyfit`, approximation error 1.4e-18 in Q, 1.7e-19 in e^r).
+//! 3. e^r = 1 + r + r^2 Q(r), Q a degree-9 Chebyshev fit of (e^r - 1 - r) / r^2 on
+//!    [-ln2/2, ln2/2] (mpmath `chebyfit`, approximation error 1.05e-16 in Q, 1.3e-17 in e^r).
 //! 4. e^x = e^r 2^k, with 2^k built from the bits of t (u64 add and shift). Two factors keep every
 //!    intermediate normal: 2^(k-1) x 2 for k > 0 (so e^x up to f64::MAX), 2^(k+54) x 2^-54 for
 //!    k <= 0 (the subnormal results are rounded once, correctly, from e^r 2^(k+54)).
@@ -39,28 +39,50 @@ const OVERFLOW_ABOVE: f64 = 709.782_712_893_384;
 /// Below this e^x rounds to 0 (ln(2^-1075) = -745.1332191019412; -745.14 leaves margin).
 const ZERO_BELOW: f64 = -745.14;
 
-/// Chebyshev fit of (e^r - 1 - r) / r^2 on [-ln2/2, ln2/2], highest degree first (degree 10).
-const Q: [f64; 11] = [
-    2.091_467_937_658_393_5e-9,
-    2.510_520_637_395_701e-8,
-    2.755_727_366_134_863_7e-7,
-    2.755_725_542_574_643_5e-6,
-    2.480_158_732_553_336_3e-5,
-    1.984_126_987_480_049_3e-4,
-    1.388_888_888_888_375_2e-3,
-    8.333_333_333_326_141e-3,
-    4.166_666_666_666_667e-2,
-    1.666_666_666_666_667e-1,
-    0.5,
+/// Chebyshev fit of (e^r - 1 - r) / r^2 on [-ln2/2, ln2/2], highest degree first (degree 9;
+/// approximation error 1.05e-16 in Q, 1.3e-17 = 0.06 ulp in e^r).
+const Q: [f64; 10] = [
+    2.510_037_583_256_123_4e-8,
+    2.762_007_587_998_336_7e-7,
+    2.755_726_848_031_002_4e-6,
+    2.480_152_132_236_869_2e-5,
+    1.984_126_986_304_054_5e-4,
+    1.388_888_891_719_671_9e-3,
+    8.333_333_333_330_065e-3,
+    4.166_666_666_662_416_4e-2,
+    1.666_666_666_666_666_9e-1,
+    0.500_000_000_000_000_1,
 ];
+
+/// 2^-54.
+const TWO_POW_M54: f64 = 1.0 / 18_014_398_509_481_984.0;
 
 /// e^x, with a maximum error of 1 ulp (see the module docs): branch-free straight-line code that
 /// vectorises when inlined into a loop. `exp(0) = 1` exactly; `x > 709.78` gives `+inf`,
 /// `x < -745.14` gives `+0`, NaN gives NaN; subnormal results within 2^-1074 of e^x.
 #[inline(always)]
 pub fn exp(x: f64) -> f64 {
-    // Clamp (NaN passes through both selects: comparisons with NaN are false).
-    let xc = if x > 710.0 { 710.0 } else { x };
+    exp_impl::<false>(x)
+}
+
+/// e^x for `x <= 0`, bit for bit [`exp`] there, with fewer operations (no overflow handling):
+/// for the attenuation factors exp(-tau / mu) of the sky models. `x > 0` gives 1 (as x = 0);
+/// NaN gives NaN.
+#[inline(always)]
+pub fn exp_nonpositive(x: f64) -> f64 {
+    exp_impl::<true>(x)
+}
+
+#[inline(always)]
+fn exp_impl<const NONPOSITIVE: bool>(x: f64) -> f64 {
+    // Clamp (NaN passes through the selects: comparisons with NaN are false).
+    let xc = if NONPOSITIVE {
+        if x > 0.0 { 0.0 } else { x }
+    } else if x > 710.0 {
+        710.0
+    } else {
+        x
+    };
     let xc = if xc < -746.0 { -746.0 } else { xc };
     // k = round(x / ln 2), from the low bits of t.
     let t = xc * LOG2_E + SHIFT;
@@ -73,16 +95,19 @@ pub fn exp(x: f64) -> f64 {
     }
     let p = 1.0 + (r + (r * r) * q);
     // 2^k as two normal factors: k > 0 -> 2^(k-1) * 2; k <= 0 -> 2^(k+54) * 2^-54.
-    let pos = kf > 0.0;
-    let adj = if pos { -1.0 } else { 54.0 };
-    let second = if pos { 2.0 } else { 1.0 / 18_014_398_509_481_984.0 };
+    let (adj, second) = if NONPOSITIVE {
+        (54.0, TWO_POW_M54)
+    } else {
+        let pos = kf > 0.0;
+        (if pos { -1.0 } else { 54.0 }, if pos { 2.0 } else { TWO_POW_M54 })
+    };
     // t + adj stays an exact integer in the last place of 1.5 2^52; its low bits are k + adj
     // (two's complement), and (bits + 1023) << 52 is the biased exponent of 2^(k + adj).
     let bits = (t + adj).to_bits();
     let scale = f64::from_bits(bits.wrapping_add(1023) << 52);
     let y = p * scale * second;
     // Thresholds (inf and -inf are handled by the clamp: 710 overflows, -746 underflows).
-    let y = if x > OVERFLOW_ABOVE { f64::INFINITY } else { y };
+    let y = if !NONPOSITIVE && x > OVERFLOW_ABOVE { f64::INFINITY } else { y };
     let y = if x < ZERO_BELOW { 0.0 } else { y };
     if x.is_nan() { x } else { y }
 }
@@ -219,6 +244,22 @@ mod tests {
             })
             .count();
         println!("{off} of {n} differ from libm by 1 ulp");
+    }
+
+    /// The non-positive variant is `exp` bit for bit on x <= 0, 1 above.
+    #[test]
+    fn nonpositive_variant_is_exp() {
+        let mut g = Mix(4);
+        for _ in 0..1_000_000 {
+            let x = -800.0 * g.next() * g.next();
+            assert_eq!(exp_nonpositive(x).to_bits(), exp(x).to_bits(), "{x}");
+        }
+        for x in [0.0, -0.0, f64::NEG_INFINITY, -745.14, -745.13, -708.4, -1e-300] {
+            assert_eq!(exp_nonpositive(x).to_bits(), exp(x).to_bits(), "{x}");
+        }
+        assert!(exp_nonpositive(f64::NAN).is_nan());
+        assert_eq!(exp_nonpositive(3.0), 1.0);
+        assert_eq!(exp_nonpositive(f64::INFINITY), 1.0);
     }
 
     proptest! {

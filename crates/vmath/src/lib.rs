@@ -25,4 +25,4 @@ mod atan;
 mod exp;
 
 pub use atan::atan2;
-pub use exp::exp;
+pub use exp::{exp, exp_nonpositive};
