@@ -35,6 +35,8 @@ pub mod sky_params;
 pub mod sky_rayleigh;
 pub mod solar_spectrum;
 pub mod sun;
+#[cfg(test)]
+mod weighted_tests;
 
 pub use berry::{BerrySky, NeutralPointSeparation};
 pub use clouds::{CloudLayer, CloudParams};
