@@ -27,8 +27,8 @@
 //!
 //! A sample's result therefore depends only on its own voltages, never on its position in the
 //! batch: a partial chunk at the end is padded (with zero voltages) to a full one, not solved by
-//! another code path. The kernel is compiled twice, plainly and with AVX2 enabled
-//! (`#[target_feature(enable = "avx2")]`, chosen at run time); both use only IEEE basic
+//! another code path. The kernel is compiled three times, for the baseline target, with AVX2 and
+//! with AVX-512 F/DQ/VL (`#[target_feature]`, chosen at run time); all use only IEEE basic
 //! operations (no FMA), so they give the same bits (tested).
 
 use crate::geometry::{TWO_LN10, Trig, cond_from_normal};
@@ -56,27 +56,51 @@ const DEN_MIN: f64 = 0.05;
 /// Which compiled version of the kernel to run.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub(crate) enum Isa {
-    /// Baseline x86-64 (SSE2) or the target's default.
+    /// The target's baseline (SSE2 on x86-64).
     Plain,
-    /// x86-64 with AVX2 (run-time detected).
+    /// AVX2 (x86-64 only, run-time detected).
     #[cfg(target_arch = "x86_64")]
     Avx2,
+    /// AVX-512 F + DQ + VL (x86-64 only, run-time detected): one vector per chunk of 8.
+    #[cfg(target_arch = "x86_64")]
+    Avx512,
 }
 
 impl Isa {
     /// The best version this CPU runs.
     pub(crate) fn detect() -> Self {
         #[cfg(target_arch = "x86_64")]
-        if std::arch::is_x86_feature_detected!("avx2") {
-            return Isa::Avx2;
+        {
+            if std::arch::is_x86_feature_detected!("avx512f")
+                && std::arch::is_x86_feature_detected!("avx512dq")
+                && std::arch::is_x86_feature_detected!("avx512vl")
+            {
+                return Isa::Avx512;
+            }
+            if std::arch::is_x86_feature_detected!("avx2") {
+                return Isa::Avx2;
+            }
         }
         Isa::Plain
+    }
+
+    /// Whether this CPU runs `self`.
+    #[cfg(test)]
+    pub(crate) fn available(self) -> bool {
+        match self {
+            Isa::Plain => true,
+            #[cfg(target_arch = "x86_64")]
+            Isa::Avx2 => matches!(Self::detect(), Isa::Avx2 | Isa::Avx512),
+            #[cfg(target_arch = "x86_64")]
+            Isa::Avx512 => Self::detect() == Isa::Avx512,
+        }
     }
 }
 
 /// Solves `out.len()` samples of three units (`v`: row-major, `3 out.len()` voltages). `scalar`
 /// solves one sample with the scalar code (for the lanes the fast path leaves, see the module
-/// documentation). Lengths are checked by the caller.
+/// documentation). Lengths are checked by the caller; `isa` must be available on this CPU
+/// ([`Isa::detect`]).
 pub(crate) fn solve3(
     isa: Isa,
     trig: &[Trig; N],
@@ -87,11 +111,12 @@ pub(crate) fn solve3(
     match isa {
         Isa::Plain => solve3_plain(trig, v, out, scalar),
         #[cfg(target_arch = "x86_64")]
-        Isa::Avx2 => {
-            // SAFETY: `Isa::Avx2` is only constructed after `is_x86_feature_detected!("avx2")`
-            // (in `Isa::detect`, or by tests that check it first).
-            unsafe { solve3_avx2(trig, v, out, scalar) }
-        }
+        // SAFETY: `Isa::Avx2` is used only where `Isa::detect` (or the tests' `available`) found
+        // AVX2 on this CPU.
+        Isa::Avx2 => unsafe { solve3_avx2(trig, v, out, scalar) },
+        #[cfg(target_arch = "x86_64")]
+        // SAFETY: as above, AVX-512 F/DQ/VL were detected.
+        Isa::Avx512 => unsafe { solve3_avx512(trig, v, out, scalar) },
     }
 }
 
@@ -103,12 +128,14 @@ fn solve3_plain(trig: &[Trig; N], v: &[f64], out: &mut [Solution], scalar: &dyn 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
 #[inline(never)]
-unsafe fn solve3_avx2(
-    trig: &[Trig; N],
-    v: &[f64],
-    out: &mut [Solution],
-    scalar: &dyn Fn(&[f64]) -> Solution,
-) {
+fn solve3_avx2(trig: &[Trig; N], v: &[f64], out: &mut [Solution], scalar: &dyn Fn(&[f64]) -> Solution) {
+    solve3_impl(trig, v, out, scalar)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f,avx512dq,avx512vl")]
+#[inline(never)]
+fn solve3_avx512(trig: &[Trig; N], v: &[f64], out: &mut [Solution], scalar: &dyn Fn(&[f64]) -> Solution) {
     solve3_impl(trig, v, out, scalar)
 }
 

@@ -127,23 +127,32 @@ fn batch_matches_scalar_solve_with_identical_flags() {
 }
 
 #[test]
-fn plain_and_avx2_give_the_same_bits() {
+fn every_compiled_version_gives_the_same_bits() {
     #[cfg(target_arch = "x86_64")]
-    {
-        if !std::arch::is_x86_feature_detected!("avx2") {
-            eprintln!("no AVX2 on this CPU: nothing to compare");
-            return;
-        }
-        for (i, units) in unit_sets().iter().enumerate() {
-            let solver = LsSolver::new(units).unwrap();
-            let n = 100_005;
-            let v = samples(units, n, 99 + i as u64);
-            let mut a = vec![Solution::invalid(SolveFlags::GOOD); n];
-            let mut b = a.clone();
-            solver.solve_batch_isa(Isa::Plain, &v, &mut a);
-            solver.solve_batch_isa(Isa::Avx2, &v, &mut b);
+    let isas = [Isa::Plain, Isa::Avx2, Isa::Avx512];
+    #[cfg(not(target_arch = "x86_64"))]
+    let isas = [Isa::Plain];
+    for (i, units) in unit_sets().iter().enumerate() {
+        let solver = LsSolver::new(units).unwrap();
+        let n = 100_005;
+        let v = samples(units, n, 99 + i as u64);
+        let mut want = vec![Solution::invalid(SolveFlags::GOOD); n];
+        solver.solve_batch_isa(Isa::Plain, &v, &mut want);
+        for isa in isas {
+            if !isa.available() {
+                eprintln!("{isa:?} not available on this CPU: not compared");
+                continue;
+            }
+            let mut got = vec![Solution::invalid(SolveFlags::GOOD); n];
+            solver.solve_batch_isa(isa, &v, &mut got);
             for k in 0..n {
-                assert_eq!(bits(&a[k]), bits(&b[k]), "sample {k}: {:?} vs {:?}", a[k], b[k]);
+                assert_eq!(
+                    bits(&got[k]),
+                    bits(&want[k]),
+                    "{isa:?} sample {k}: {:?} vs {:?}",
+                    got[k],
+                    want[k]
+                );
             }
         }
     }
