@@ -2,18 +2,22 @@
 //! `RayleighSky::geometry` and [`crate::radiance::DividedExp`], written over lanes of 8
 //! directions so that LLVM turns them into SIMD code.
 //!
-//! * Directions are processed in chunks of [`LANES`] (`[f64; 8]` arrays, the last chunk padded
-//!   with unlit zero vectors). The per-direction geometry is branch-free: below the horizon, at night and
-//!   at the zenith (q <= [`ZENITH_Q`]) the cases of the scalar code become selects.
+//! * Directions are processed in chunks of [`LANES`] (`[f64; 8]` arrays; the last chunk is
+//!   padded with an ordinary sky direction whose results are dropped). The lanes compute the
+//!   common case, a lit direction off the zenith, without branches. The rare other cases of the
+//!   scalar code (below the horizon: zeros and the meridian basis; the zenith, q <= [`ZENITH_Q`]:
+//!   basis north) are counted per chunk, and only a chunk that has one redoes those lanes with
+//!   the scalar formulas ([`special_lane`]), which perform the same IEEE operations as the scalar
+//!   code. At night the whole batch is zeros and meridian bases.
 //! * Per band, g_b = amp_b / mu E(a_b, tau_b / mu) with a_b = tau_b / mu0 and exp(-a_b) per
-//!   batch; E's series switch at |x| < 1e-2 is a select between both branches (both are
-//!   computed), and exp(-b) is [`skypol_vmath::exp`] (<= 1 ulp; libm's is within 0.5 ulp), so a
-//!   result differs from the scalar formulas by a few ulp at most (tested to 1e-13 relative).
-//! * The basis of unlit directions (below the horizon, night) is [`skypol_polar::meridian_basis`]
-//!   as in the scalar code, computed lane by lane only in chunks that have such a direction (a
-//!   chunk-level branch; fully lit chunks, the common case, never take it).
-//! * Compiled twice, plain (SSE2 on x86-64) and with `avx2` enabled, chosen at run time; no FMA,
-//!   so both give the same bits (tested).
+//!   batch; E's series branch at |x| < 1e-2 is a select (its polynomial is evaluated only in
+//!   chunks where a lane needs it), and exp(-b) is [`skypol_vmath::exp_nonpositive`] (<= 1 ulp;
+//!   libm's is within 0.5 ulp), so a result differs from the previous scalar code (libm) by a
+//!   few ulp, ~1e-14 relative next to the series switch (tested to 1e-13).
+//! * Compiled three times, plain (SSE2 on x86-64), with `avx2` and with `avx512f` enabled (the
+//!   lead's cloud-noise kernel does the same), chosen at run time. Only IEEE `+ - * / sqrt`,
+//!   comparisons and selects, never `mul_add` (Rust never fuses a multiply and an add on its
+//!   own, whatever the target features), so all give the same bits (tested).
 //!
 //! Two outputs: the spectral Stokes vectors of every band ([`spectral`]) and the band-weighted
 //! sums ([`weighted`]: S0 = ang sum_b w0_b g_b, S1 = s1 sum_b wp_b g_b, S2 = s2 sum_b wp_b g_b,
@@ -28,6 +32,9 @@ pub(crate) const LANES: usize = 8;
 
 /// Below this |b - a| the divided difference uses its Taylor series ([`crate::radiance`]).
 const SERIES_BELOW: f64 = 1e-2;
+
+/// The padding direction of a short last chunk (lit when the sun is up, off the zenith).
+const PAD_VIEW: DVec3 = DVec3::new(0.6, 0.0, 0.8);
 
 /// Everything that depends only on the time: the sun and the per-band constants (SoA).
 #[derive(Clone, Copy, Debug)]
@@ -50,7 +57,8 @@ pub(crate) struct BatchConsts<'a> {
     pub(crate) exp_neg_a: &'a [f64],
 }
 
-/// The band-independent part of a chunk: basis, and (ang, s1, s2, 1/mu) with zeros where unlit.
+/// The band-independent part of a chunk: basis and (ang, s1, s2, 1/mu), valid in the lanes of
+/// lit directions off the zenith; `all_common` says whether every lane is such a direction.
 struct Geometry {
     bx: [f64; LANES],
     by: [f64; LANES],
@@ -59,13 +67,13 @@ struct Geometry {
     s1: [f64; LANES],
     s2: [f64; LANES],
     inv_mu: [f64; LANES],
-    any_lit: bool,
+    all_common: bool,
 }
 
-/// Geometry of the first `n <= LANES` directions of `views` (the others are padding: zero
-/// vectors, unlit; see `RayleighSky::geometry`).
+/// Geometry of a chunk, for a lit direction off the zenith in every lane (the `q > ZENITH_Q`
+/// branch of `RayleighSky::geometry`, same operations).
 #[inline(always)]
-fn geometry(c: &BatchConsts<'_>, views: &[DVec3; LANES], n: usize) -> Geometry {
+fn geometry(c: &BatchConsts<'_>, views: &[DVec3; LANES]) -> Geometry {
     let (mut vx, mut vy, mut vz) = ([0.0; LANES], [0.0; LANES], [0.0; LANES]);
     for l in 0..LANES {
         vx[l] = views[l].x;
@@ -81,46 +89,74 @@ fn geometry(c: &BatchConsts<'_>, views: &[DVec3; LANES], n: usize) -> Geometry {
         s1: [0.0; LANES],
         s2: [0.0; LANES],
         inv_mu: [0.0; LANES],
-        any_lit: false,
+        all_common: false,
     };
-    let mut lit_count = 0u32;
+    let mut common = 0u32;
     for l in 0..LANES {
         let (x, y, z) = (vx[l], vy[l], vz[l]);
-        let lit = z > 0.0 && c.sun_up;
         let cg = sx * x + sy * y + sz * z;
         let q = x * x + y * y;
-        let off_zenith = q > ZENITH_Q;
-        let inv_q = 1.0 / if off_zenith { q } else { 1.0 };
+        common += u32::from(z > 0.0 && q > ZENITH_Q);
+        let inv_q = 1.0 / q;
         let root = inv_q.sqrt();
-        g.bx[l] = if off_zenith { -x * z * root } else { 0.0 };
-        g.by[l] = if off_zenith { -y * z * root } else { 1.0 };
-        g.bz[l] = if off_zenith { q * root } else { 0.0 };
-        // Zenith: e = sun x v, e_m = e.y, e_y = e.x.
-        let e_m = if off_zenith { sx * y - sy * x } else { sz * x - z * sx };
-        let e_y = if off_zenith { sz - cg * z } else { sy * z - y * sz };
+        g.bx[l] = -x * z * root;
+        g.by[l] = -y * z * root;
+        g.bz[l] = q * root;
+        let e_m = sx * y - sy * x;
+        let e_y = sz - cg * z;
         let pol = c.dmf * inv_q;
-        let s1 = pol * (e_m * e_m - e_y * e_y);
-        let s2 = pol * 2.0 * e_m * e_y;
-        let ang = 1.0 + c.f * cg * cg;
-        g.ang[l] = if lit { ang } else { 0.0 };
-        g.s1[l] = if lit { s1 } else { 0.0 };
-        g.s2[l] = if lit { s2 } else { 0.0 };
-        g.inv_mu[l] = 1.0 / if lit { z } else { 1.0 };
-        lit_count += u32::from(lit);
+        g.s1[l] = pol * (e_m * e_m - e_y * e_y);
+        g.s2[l] = pol * 2.0 * e_m * e_y;
+        g.ang[l] = 1.0 + c.f * cg * cg;
+        g.inv_mu[l] = 1.0 / z;
     }
-    g.any_lit = lit_count > 0;
-    if (lit_count as usize) < n {
-        // Mixed or unlit chunk (horizon, night): the unlit bases exactly as the scalar code, from
-        // `meridian_basis` (which normalises the view and so differs in the last bits; near the
-        // nadir its 1 - v_z^2 loses digits). Rare in sky maps and sensor FOVs above the horizon.
-        for (l, v) in views.iter().enumerate().take(n) {
-            if !(v.z > 0.0 && c.sun_up) {
-                let b = skypol_polar::meridian_basis(*v);
-                (g.bx[l], g.by[l], g.bz[l]) = (b.x, b.y, b.z);
-            }
-        }
-    }
+    g.all_common = common == LANES as u32;
     g
+}
+
+/// The scalar `RayleighSky::geometry` (the same operations) for the rare directions: below the
+/// horizon (`None`, meridian basis) or at the zenith (basis north); `Some((ang, s1, s2, 1/mu))`
+/// when lit.
+#[inline(never)]
+fn special_lane(c: &BatchConsts<'_>, v: DVec3) -> (DVec3, Option<[f64; 4]>) {
+    let vz = v.z;
+    if !(vz > 0.0 && c.sun_up) {
+        return (skypol_polar::meridian_basis(v), None);
+    }
+    let sun = c.sun;
+    let cg = sun.dot(v);
+    let q = v.x * v.x + v.y * v.y;
+    let (basis, e_m, e_y, inv_q) = if q > ZENITH_Q {
+        let inv_q = 1.0 / q;
+        let basis = DVec3::new(-v.x * vz, -v.y * vz, q) * inv_q.sqrt();
+        (basis, sun.x * v.y - sun.y * v.x, sun.z - cg * vz, inv_q)
+    } else {
+        // Zenith: basis north, y = (-z) x north = east.
+        let e = sun.cross(v);
+        (DVec3::Y, e.y, e.x, 1.0)
+    };
+    let pol = c.dmf * inv_q;
+    let s1 = pol * (e_m * e_m - e_y * e_y);
+    let s2 = pol * 2.0 * e_m * e_y;
+    let ang = 1.0 + c.f * cg * cg;
+    (basis, Some([ang, s1, s2, 1.0 / vz]))
+}
+
+/// E(a, b) for one lane: the same operations as a lane of [`band_g`].
+#[inline(always)]
+fn divided_exp(a: f64, exp_neg_a: f64, b: f64) -> f64 {
+    let x = b - a;
+    if x.abs() < SERIES_BELOW {
+        exp_neg_a * series_h(x)
+    } else {
+        (exp_neg_a - skypol_vmath::exp_nonpositive(-b)) / x
+    }
+}
+
+/// (1 - exp(-x)) / x = sum_n (-x)^n / (n + 1)!, truncated after x^5 (|x| < 1e-2).
+#[inline(always)]
+fn series_h(x: f64) -> f64 {
+    1.0 + x * (-1.0 / 2.0 + x * (1.0 / 6.0 + x * (-1.0 / 24.0 + x * (1.0 / 120.0 + x * (-1.0 / 720.0)))))
 }
 
 /// g = amp / mu E(a, tau / mu) for every lane ([`crate::radiance::DividedExp::eval`]).
@@ -131,7 +167,7 @@ fn band_g(inv_mu: &[f64; LANES], amp: f64, tau: f64, a: f64, exp_neg_a: f64) -> 
     for l in 0..LANES {
         let b = tau * inv_mu[l];
         x[l] = b - a;
-        // b >= 0 in every lane (inv_mu > 0, padding and unlit lanes have inv_mu = 1).
+        // b >= 0 in the lanes that are kept.
         e[l] = (exp_neg_a - skypol_vmath::exp_nonpositive(-b)) / x[l];
         series_lanes += u32::from(x[l].abs() < SERIES_BELOW);
     }
@@ -139,13 +175,8 @@ fn band_g(inv_mu: &[f64; LANES], amp: f64, tau: f64, a: f64, exp_neg_a: f64) -> 
     // the scalar code either way.
     if series_lanes > 0 {
         for l in 0..LANES {
-            let x = x[l];
-            // exp(-a) (1 - exp(-x)) / x = exp(-a) sum_n (-x)^n / (n + 1)!
-            let h = 1.0
-                + x * (-1.0 / 2.0
-                    + x * (1.0 / 6.0 + x * (-1.0 / 24.0 + x * (1.0 / 120.0 + x * (-1.0 / 720.0)))));
-            let series = exp_neg_a * h;
-            e[l] = if x.abs() < SERIES_BELOW { series } else { e[l] };
+            let series = exp_neg_a * series_h(x[l]);
+            e[l] = if x[l].abs() < SERIES_BELOW { series } else { e[l] };
         }
     }
     let mut g = [0.0; LANES];
@@ -163,11 +194,18 @@ fn store_basis(geo: &Geometry, basis: &mut [DVec3]) {
     }
 }
 
+/// (ang, s1, s2, 0) g, with the fourth component +0 (0 g would be -0 for an underflowed g = -0).
+#[inline(always)]
+fn stokes(asv: DVec4, g: f64) -> DVec4 {
+    let p = asv * g;
+    DVec4::new(p.x, p.y, p.z, 0.0)
+}
+
 /// Bands per block of the spectral kernel (the g values of a block stay on the stack).
 const BAND_BLOCK: usize = 16;
 
-/// One chunk of the spectral kernel: `n` valid directions of `views`, `basis` and `so` hold
-/// exactly the `n` directions' outputs.
+/// One chunk of the spectral kernel: the first `n` directions of `views` are real, `basis` and
+/// `so` hold exactly their outputs.
 #[inline(always)]
 fn spectral_chunk(
     c: &BatchConsts<'_>,
@@ -177,54 +215,81 @@ fn spectral_chunk(
     so: &mut [DVec4],
 ) {
     let nb = c.amp.len();
-    let geo = geometry(c, views, n);
+    let geo = geometry(c, views);
     store_basis(&geo, basis);
-    if !geo.any_lit {
-        so.fill(DVec4::ZERO);
-        return;
-    }
-    // (ang, s1, s2, 0) g with the fourth component set to +0 (0 g is -0 when g underflowed to
-    // -0, at a sun on the horizon).
     if nb == 1 {
         let g = band_g(&geo.inv_mu, c.amp[0], c.tau[0], c.a[0], c.exp_neg_a[0]);
         for (l, o) in so.iter_mut().enumerate() {
-            let p = DVec4::new(geo.ang[l], geo.s1[l], geo.s2[l], 0.0) * g[l];
-            *o = DVec4::new(p.x, p.y, p.z, 0.0);
+            *o = stokes(DVec4::new(geo.ang[l], geo.s1[l], geo.s2[l], 0.0), g[l]);
         }
-        return;
-    }
-    let mut gb = [[0.0; LANES]; BAND_BLOCK];
-    let mut b0 = 0;
-    while b0 < nb {
-        let bn = BAND_BLOCK.min(nb - b0);
-        for (k, gk) in gb.iter_mut().enumerate().take(bn) {
-            let b = b0 + k;
-            *gk = band_g(&geo.inv_mu, c.amp[b], c.tau[b], c.a[b], c.exp_neg_a[b]);
-        }
-        for (l, row) in so.chunks_exact_mut(nb).enumerate() {
-            let asv = DVec4::new(geo.ang[l], geo.s1[l], geo.s2[l], 0.0);
-            let row = &mut row[b0..b0 + bn];
-            // Groups of 4 fixed-size stores (one broadcast, multiply and store per band).
-            let (groups, tail) = row.as_chunks_mut::<4>();
-            for (j, grp) in groups.iter_mut().enumerate() {
-                for (i, o) in grp.iter_mut().enumerate() {
-                    let p = asv * gb[4 * j + i][l];
-                    *o = DVec4::new(p.x, p.y, p.z, 0.0);
+    } else {
+        let mut gb = [[0.0; LANES]; BAND_BLOCK];
+        let mut b0 = 0;
+        while b0 < nb {
+            let bn = BAND_BLOCK.min(nb - b0);
+            for (k, gk) in gb.iter_mut().enumerate().take(bn) {
+                let b = b0 + k;
+                *gk = band_g(&geo.inv_mu, c.amp[b], c.tau[b], c.a[b], c.exp_neg_a[b]);
+            }
+            for (l, row) in so.chunks_exact_mut(nb).enumerate() {
+                let asv = DVec4::new(geo.ang[l], geo.s1[l], geo.s2[l], 0.0);
+                let row = &mut row[b0..b0 + bn];
+                // Groups of 4 fixed-size stores (one broadcast, multiply and store per band).
+                let (groups, tail) = row.as_chunks_mut::<4>();
+                for (j, grp) in groups.iter_mut().enumerate() {
+                    for (i, o) in grp.iter_mut().enumerate() {
+                        *o = stokes(asv, gb[4 * j + i][l]);
+                    }
+                }
+                let t0 = groups.len() * 4;
+                for (i, o) in tail.iter_mut().enumerate() {
+                    *o = stokes(asv, gb[t0 + i][l]);
                 }
             }
-            let t0 = groups.len() * 4;
-            for (i, o) in tail.iter_mut().enumerate() {
-                let p = asv * gb[t0 + i][l];
-                *o = DVec4::new(p.x, p.y, p.z, 0.0);
+            b0 += bn;
+        }
+    }
+    if !geo.all_common {
+        for ((v, bo), row) in views.iter().zip(basis.iter_mut()).zip(so.chunks_exact_mut(nb)).take(n) {
+            if !(v.z > 0.0 && v.x * v.x + v.y * v.y > ZENITH_Q) {
+                special_spectral(c, *v, bo, row);
             }
         }
-        b0 += bn;
+    }
+}
+
+/// One rare direction of the spectral kernel, scalar.
+#[inline(never)]
+fn special_spectral(c: &BatchConsts<'_>, v: DVec3, basis: &mut DVec3, row: &mut [DVec4]) {
+    let (b, geom) = special_lane(c, v);
+    *basis = b;
+    match geom {
+        Some([ang, s1, s2, inv_mu]) => {
+            let asv = DVec4::new(ang, s1, s2, 0.0);
+            for (k, o) in row.iter_mut().enumerate() {
+                let e = divided_exp(c.a[k], c.exp_neg_a[k], c.tau[k] * inv_mu);
+                *o = stokes(asv, c.amp[k] * inv_mu * e);
+            }
+        }
+        None => row.fill(DVec4::ZERO),
+    }
+}
+
+/// Night: no light anywhere, meridian bases.
+fn night(views: &[DVec3], basis: &mut [DVec3]) {
+    for (v, b) in views.iter().zip(basis) {
+        *b = skypol_polar::meridian_basis(*v);
     }
 }
 
 /// The spectral kernel body: `basis.len()` directions, `s` holds their bands direction-major.
 #[inline(always)]
 fn spectral_body(c: &BatchConsts<'_>, views: &[DVec3], basis: &mut [DVec3], s: &mut [DVec4]) {
+    if !c.sun_up {
+        night(views, basis);
+        s.fill(DVec4::ZERO);
+        return;
+    }
     let nb = c.amp.len();
     let (full, rest) = views.as_chunks::<LANES>();
     let nf = full.len() * LANES;
@@ -236,7 +301,7 @@ fn spectral_body(c: &BatchConsts<'_>, views: &[DVec3], basis: &mut [DVec3], s: &
         spectral_chunk(c, v, LANES, bo, so);
     }
     if !rest.is_empty() {
-        let mut v = [DVec3::ZERO; LANES];
+        let mut v = [PAD_VIEW; LANES];
         v[..rest.len()].copy_from_slice(rest);
         spectral_chunk(c, &v, rest.len(), basis_rest, s_rest);
     }
@@ -252,14 +317,8 @@ fn weighted_chunk(
     w_pol: &[f64],
     out: &mut WeightedOut<'_>,
 ) {
-    let geo = geometry(c, views, n);
+    let geo = geometry(c, views);
     store_basis(&geo, out.basis);
-    if !geo.any_lit {
-        out.s0.fill(0.0);
-        out.s1.fill(0.0);
-        out.s2.fill(0.0);
-        return;
-    }
     let (mut sum0, mut sump) = ([0.0; LANES], [0.0; LANES]);
     for (b, (w0, wp)) in w_s0.iter().zip(w_pol).enumerate() {
         let g = band_g(&geo.inv_mu, c.amp[b], c.tau[b], c.a[b], c.exp_neg_a[b]);
@@ -273,6 +332,33 @@ fn weighted_chunk(
         out.s1[l] = geo.s1[l] * sump[l];
         out.s2[l] = geo.s2[l] * sump[l];
     }
+    if !geo.all_common {
+        for (l, v) in views.iter().enumerate().take(n) {
+            if !(v.z > 0.0 && v.x * v.x + v.y * v.y > ZENITH_Q) {
+                let (b, s) = special_weighted(c, *v, w_s0, w_pol);
+                out.basis[l] = b;
+                (out.s0[l], out.s1[l], out.s2[l]) = (s[0], s[1], s[2]);
+            }
+        }
+    }
+}
+
+/// One rare direction of the weighted kernel, scalar (the same sums in the same order).
+#[inline(never)]
+fn special_weighted(c: &BatchConsts<'_>, v: DVec3, w_s0: &[f64], w_pol: &[f64]) -> (DVec3, [f64; 3]) {
+    let (b, geom) = special_lane(c, v);
+    match geom {
+        Some([ang, s1, s2, inv_mu]) => {
+            let (mut sum0, mut sump) = (0.0, 0.0);
+            for (k, (w0, wp)) in w_s0.iter().zip(w_pol).enumerate() {
+                let g = c.amp[k] * inv_mu * divided_exp(c.a[k], c.exp_neg_a[k], c.tau[k] * inv_mu);
+                sum0 += w0 * g;
+                sump += wp * g;
+            }
+            (b, [ang * sum0, s1 * sump, s2 * sump])
+        }
+        None => (b, [0.0; 3]),
+    }
 }
 
 /// The weighted kernel body: per direction S0 = ang sum w0 g, S1 = s1 sum wp g, S2 = s2 sum wp g.
@@ -284,6 +370,13 @@ fn weighted_body(
     w_pol: &[f64],
     out: &mut WeightedOut<'_>,
 ) {
+    if !c.sun_up {
+        night(views, out.basis);
+        out.s0.fill(0.0);
+        out.s1.fill(0.0);
+        out.s2.fill(0.0);
+        return;
+    }
     let (full, rest) = views.as_chunks::<LANES>();
     let chunks = full
         .iter()
@@ -297,7 +390,7 @@ fn weighted_body(
         done += LANES;
     }
     if !rest.is_empty() {
-        let mut v = [DVec3::ZERO; LANES];
+        let mut v = [PAD_VIEW; LANES];
         v[..rest.len()].copy_from_slice(rest);
         let mut o = WeightedOut {
             basis: &mut out.basis[done..],
@@ -324,14 +417,36 @@ pub(crate) enum Isa {
     Plain,
     /// AVX2 (x86-64 only; falls back to `Plain` where not available).
     Avx2,
+    /// AVX-512F (8 f64 lanes per register; x86-64 only; falls back to `Avx2`, then `Plain`).
+    Avx512,
 }
 
 impl Isa {
     /// The best version this CPU runs.
     pub(crate) fn detect() -> Self {
         #[cfg(target_arch = "x86_64")]
-        if std::arch::is_x86_feature_detected!("avx2") {
-            return Isa::Avx2;
+        {
+            if std::arch::is_x86_feature_detected!("avx512f") {
+                return Isa::Avx512;
+            }
+            if std::arch::is_x86_feature_detected!("avx2") {
+                return Isa::Avx2;
+            }
+        }
+        Isa::Plain
+    }
+
+    /// `self` if this CPU runs it, else the best version below it.
+    #[inline]
+    fn available(self) -> Self {
+        #[cfg(target_arch = "x86_64")]
+        {
+            if self == Isa::Avx512 && std::arch::is_x86_feature_detected!("avx512f") {
+                return Isa::Avx512;
+            }
+            if self != Isa::Plain && std::arch::is_x86_feature_detected!("avx2") {
+                return Isa::Avx2;
+            }
         }
         Isa::Plain
     }
@@ -369,17 +484,34 @@ fn weighted_avx2(
     weighted_body(c, views, w_s0, w_pol, out)
 }
 
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f")]
+fn spectral_avx512(c: &BatchConsts<'_>, views: &[DVec3], basis: &mut [DVec3], s: &mut [DVec4]) {
+    spectral_body(c, views, basis, s)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f")]
+fn weighted_avx512(
+    c: &BatchConsts<'_>,
+    views: &[DVec3],
+    w_s0: &[f64],
+    w_pol: &[f64],
+    out: &mut WeightedOut<'_>,
+) {
+    weighted_body(c, views, w_s0, w_pol, out)
+}
+
 /// Spectral Stokes vectors of `views` into `basis` (one per view) and `s` (`amp.len()` per view,
 /// direction-major), with the kernel version `isa`.
 pub(crate) fn spectral(isa: Isa, c: &BatchConsts<'_>, views: &[DVec3], basis: &mut [DVec3], s: &mut [DVec4]) {
     debug_assert!(basis.len() == views.len() && s.len() == views.len() * c.amp.len());
-    match isa {
+    match isa.available() {
+        // SAFETY (both): `available` returns a version only where the CPU has its features.
         #[cfg(target_arch = "x86_64")]
-        // SAFETY: `Isa::Avx2` is only chosen where the CPU has AVX2 (`Isa::detect`, or tests that
-        // check the feature first).
-        Isa::Avx2 if std::arch::is_x86_feature_detected!("avx2") => unsafe {
-            spectral_avx2(c, views, basis, s)
-        },
+        Isa::Avx512 => unsafe { spectral_avx512(c, views, basis, s) },
+        #[cfg(target_arch = "x86_64")]
+        Isa::Avx2 => unsafe { spectral_avx2(c, views, basis, s) },
         _ => spectral_plain(c, views, basis, s),
     }
 }
@@ -393,12 +525,12 @@ pub(crate) fn weighted(
     w_pol: &[f64],
     out: &mut WeightedOut<'_>,
 ) {
-    match isa {
+    match isa.available() {
+        // SAFETY (both): `available` returns a version only where the CPU has its features.
         #[cfg(target_arch = "x86_64")]
-        // SAFETY: as in `spectral`: the feature is checked.
-        Isa::Avx2 if std::arch::is_x86_feature_detected!("avx2") => unsafe {
-            weighted_avx2(c, views, w_s0, w_pol, out)
-        },
+        Isa::Avx512 => unsafe { weighted_avx512(c, views, w_s0, w_pol, out) },
+        #[cfg(target_arch = "x86_64")]
+        Isa::Avx2 => unsafe { weighted_avx2(c, views, w_s0, w_pol, out) },
         _ => weighted_plain(c, views, w_s0, w_pol, out),
     }
 }

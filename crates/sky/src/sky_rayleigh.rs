@@ -21,7 +21,7 @@
 //!
 //! `eval_batch`, `eval` and `eval_batch_weighted` run the vectorised kernel of
 //! `rayleigh_kernel.rs` (8 directions per chunk, selects instead of branches, `skypol_vmath::exp`,
-//! a plain and an AVX2 build chosen at run time); the scalar `geometry` below is its reference
+//! plain, AVX2 and AVX-512 builds chosen at run time); the scalar `geometry` below is its reference
 //! in the tests. The weighted form never stores the bands: per band only g_b, then
 //! S0 = ang sum_b w_s0[b] g_b, S1 = s1 sum_b w_pol[b] g_b, S2 = s2 sum_b w_pol[b] g_b.
 

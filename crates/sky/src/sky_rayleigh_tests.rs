@@ -370,13 +370,14 @@ fn kernel_matches_the_scalar_reference() {
     }
 }
 
-/// The plain and the AVX2 build of the kernels give the same bits (no FMA, IEEE operations only).
+/// The plain, AVX2 and AVX-512 builds of the kernels give the same bits (IEEE operations only,
+/// no `mul_add`: LLVM never fuses without it).
 #[test]
 fn plain_and_avx2_kernels_are_bit_identical() {
     use crate::rayleigh_kernel::{Isa, WeightedOut, spectral, weighted};
     #[cfg(target_arch = "x86_64")]
-    if !std::arch::is_x86_feature_detected!("avx2") {
-        eprintln!("no AVX2 on this CPU: only the plain kernel is checked");
+    if !std::arch::is_x86_feature_detected!("avx512f") {
+        eprintln!("no AVX-512F on this CPU: it is checked as its fallback");
     }
     for nb in [1, 3, 8, 55] {
         let s = sky_with(52.0, 240.0, 0.75, RHO_AIR_BODHAINE_1999, bands_n(nb));
@@ -400,8 +401,9 @@ fn plain_and_avx2_kernels_are_bit_identical() {
                 st.iter().flat_map(|v| v.to_array()).chain(basis.iter().flat_map(|v| v.to_array())).collect();
             (bits(&flat), bits(&s0), bits(&s1), bits(&s2), wb == basis)
         };
-        let (plain, avx2) = (run(Isa::Plain), run(Isa::Avx2));
-        assert!(plain.4 && avx2.4);
-        assert!(plain == avx2, "{nb} bands: the two builds differ");
+        let (plain, avx2, avx512) = (run(Isa::Plain), run(Isa::Avx2), run(Isa::Avx512));
+        assert!(plain.4 && avx2.4 && avx512.4);
+        assert!(plain == avx2, "{nb} bands: the plain and AVX2 builds differ");
+        assert!(plain == avx512, "{nb} bands: the plain and AVX-512 builds differ");
     }
 }
