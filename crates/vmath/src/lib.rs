@@ -23,6 +23,8 @@
 
 mod atan;
 mod exp;
+mod isa;
 
 pub use atan::atan2;
 pub use exp::{exp, exp_nonpositive};
+pub use isa::Isa;

@@ -1,0 +1,71 @@
+//! Which instruction-set level a kernel runs at: detected once per call site, chosen at run time.
+//!
+//! A kernel written as lane loops (see the crate docs) is compiled once per level, each inside a
+//! `#[target_feature(enable = ...)]` function with the feature list below, and dispatched on
+//! [`Isa::detect`]. Because the kernels use only IEEE basic operations (no FMA), every level gives
+//! the same bits; the levels differ only in speed.
+
+/// An instruction-set level of x86-64 (other architectures only have [`Isa::Plain`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
+pub enum Isa {
+    /// The target's baseline (SSE2 on x86-64).
+    Plain,
+    /// AVX2: `#[target_feature(enable = "avx2")]`.
+    Avx2,
+    /// AVX-512 F + DQ + VL (8 f64 lanes per register, 64-bit integer multiplies and
+    /// conversions): `#[target_feature(enable = "avx512f,avx512dq,avx512vl")]`.
+    Avx512,
+}
+
+impl Isa {
+    /// Every level, lowest first.
+    pub const ALL: [Isa; 3] = [Isa::Plain, Isa::Avx2, Isa::Avx512];
+
+    /// The best level this CPU runs (the standard library caches the CPUID query).
+    #[inline]
+    pub fn detect() -> Self {
+        #[cfg(target_arch = "x86_64")]
+        {
+            if std::arch::is_x86_feature_detected!("avx512f")
+                && std::arch::is_x86_feature_detected!("avx512dq")
+                && std::arch::is_x86_feature_detected!("avx512vl")
+            {
+                return Isa::Avx512;
+            }
+            if std::arch::is_x86_feature_detected!("avx2") {
+                return Isa::Avx2;
+            }
+        }
+        Isa::Plain
+    }
+
+    /// Whether this CPU runs `self`.
+    #[inline]
+    pub fn is_available(self) -> bool {
+        self <= Self::detect()
+    }
+
+    /// `self`, or the best level below it that this CPU runs.
+    #[inline]
+    pub fn at_most(self) -> Self {
+        self.min(Self::detect())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn levels_are_ordered_and_plain_always_runs() {
+        assert!(Isa::Plain < Isa::Avx2 && Isa::Avx2 < Isa::Avx512);
+        assert!(Isa::Plain.is_available());
+        assert_eq!(Isa::Plain.at_most(), Isa::Plain);
+        let best = Isa::detect();
+        assert!(best.is_available());
+        assert_eq!(Isa::Avx512.at_most(), best);
+        for isa in Isa::ALL {
+            assert_eq!(isa.is_available(), isa <= best);
+        }
+    }
+}
