@@ -81,6 +81,45 @@ impl Fisheye {
         Some((r_px + u * r_px, r_px + v * r_px))
     }
 
+    /// The sky pixels of image row `row`, left to right: their view directions into `views` and
+    /// columns into `cols` (both cleared first), bit for bit [`Fisheye::view_of_pixel`] at half
+    /// the cost: column `size - 1 - col` has the offset `-u` of column `col` exactly (pixel centres
+    /// are halves of integers), so its view is the mirror image `(-x, y, z)` (`hypot`, `sin_cos`
+    /// and the divisions are symmetric in the sign of `u`). Likewise row `size - 1 - row` has the
+    /// views `(x, -y, z)` of row `row` ([`Fisheye::mirror_rows`]).
+    pub fn row_views(&self, row: usize, views: &mut Vec<DVec3>, cols: &mut Vec<usize>) {
+        views.clear();
+        cols.clear();
+        let n = self.size_px;
+        let mid = n / 2;
+        for col in mid..n {
+            match self.view_of_pixel(col, row) {
+                Some(v) => {
+                    views.push(v);
+                    cols.push(col);
+                }
+                None => break, // rho grows with |u|: the rest of the row is below the horizon
+            }
+        }
+        // Mirror columns n - 1 - c of the right half (the centre column of an odd size is its own).
+        let mirrored: Vec<(DVec3, usize)> = views
+            .iter()
+            .zip(cols.iter())
+            .filter(|(_, c)| n - 1 - **c < mid)
+            .map(|(v, c)| (DVec3::new(-v.x, v.y, v.z), n - 1 - c))
+            .rev()
+            .collect();
+        views.splice(0..0, mirrored.iter().map(|m| m.0));
+        cols.splice(0..0, mirrored.iter().map(|m| m.1));
+    }
+
+    /// The views of row `size - 1 - row` from those of row `row` ([`Fisheye::row_views`]): the
+    /// mirror image `(x, -y, z)`, same columns.
+    pub fn mirror_rows(views: &[DVec3], out: &mut Vec<DVec3>) {
+        out.clear();
+        out.extend(views.iter().map(|v| DVec3::new(v.x, -v.y, v.z)));
+    }
+
     /// The pixel `(col, row)` containing a view direction, or `None` below the horizon or off the
     /// image.
     pub fn pixel_of_view(&self, view: DVec3) -> Option<(usize, usize)> {
@@ -151,6 +190,32 @@ mod tests {
             let (x, y) = f.position_of_view(dir_from_zenith_azimuth(deg.to_radians(), 1.234)).unwrap();
             let r = (x - 500.0).hypot(y - 500.0);
             assert_abs_diff_eq!(r, 500.0 * deg / 90.0, epsilon = 1e-9);
+        }
+    }
+
+    #[test]
+    fn row_views_and_mirrored_rows_are_view_of_pixel_bit_for_bit() {
+        let bits = |v: DVec3| [v.x.to_bits(), v.y.to_bits(), v.z.to_bits()];
+        for n in (1..=41).chain([64, 255, 256, 2048]) {
+            let f = Fisheye::new(n);
+            let (mut views, mut cols, mut mirrored) = (Vec::new(), Vec::new(), Vec::new());
+            for row in 0..n {
+                f.row_views(row, &mut views, &mut cols);
+                let want: Vec<(usize, DVec3)> =
+                    (0..n).filter_map(|c| f.view_of_pixel(c, row).map(|v| (c, v))).collect();
+                assert_eq!(cols, want.iter().map(|w| w.0).collect::<Vec<_>>(), "n={n} row={row}");
+                for (v, w) in views.iter().zip(&want) {
+                    assert_eq!(bits(*v), bits(w.1), "n={n} row={row} col={}", w.0);
+                }
+                if n - 1 - row == row {
+                    continue; // the middle row of an odd size is its own mirror (never mirrored)
+                }
+                Fisheye::mirror_rows(&views, &mut mirrored);
+                for (v, c) in mirrored.iter().zip(&cols) {
+                    let w = f.view_of_pixel(*c, n - 1 - row).unwrap();
+                    assert_eq!(bits(*v), bits(w), "n={n} mirrored row of {row}, col {c}");
+                }
+            }
         }
     }
 

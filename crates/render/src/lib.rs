@@ -12,7 +12,10 @@
 //!   counter-clockwise on the image).
 //!
 //! ## Design decisions
-//! * Rows are rendered in parallel (rayon), one [`skypol_polar::LightField::eval_batch`] per row.
+//! * Pairs of mirror-image rows are rendered in parallel (rayon), one
+//!   [`skypol_polar::LightField::eval_batch_weighted`] per row (the spectral Stokes vectors are never
+//!   stored), the per-pixel basis change, DoP and AoP over lanes (baseline/AVX2/AVX-512, same bits),
+//!   written straight into the five channels.
 //! * Encoders return bytes and do no file I/O, so that callers write them atomically
 //!   (`skypol_sim::io`); the EXR is one part with f32 channels (ZIPS scan lines, lossless), custom
 //!   metadata as `string` attributes, written by skypol's own parallel writer ([`exr_write`]) in a
@@ -29,6 +32,7 @@ pub mod exr_write;
 pub mod fisheye;
 pub mod header;
 pub mod map;
+mod map_kernel;
 pub mod plot;
 pub mod preview;
 mod zlib_runs;

@@ -13,12 +13,18 @@
 //!   when facing the sky: at the southern point of the image `propagation x meridian` is east.
 //!
 //! Pixels on or outside the horizon circle are NaN in all five channels.
+//!
+//! [`meridian_stokes`] and [`dop_aop`] are the per-pixel reference; the renderer does the same
+//! operations over lanes (`map_kernel`), with the band sums from
+//! [`LightField::eval_batch_weighted`] and the views of a row and of its mirror row from one
+//! [`Fisheye::row_views`].
 
 use glam::{DVec3, DVec4};
 use rayon::prelude::*;
-use skypol_polar::{LightField, StokesBatch, meridian_basis, wrap_signed_quarter_turn_rad};
+use skypol_polar::{LightField, WeightedBatch, meridian_basis, wrap_signed_quarter_turn_rad};
 
 use crate::fisheye::Fisheye;
+use crate::map_kernel::{Isa, PixelsIn, PixelsOut, pixels_with};
 
 /// An all-sky map: five channels of `size_px * size_px` f32, row-major (row 0 at the top).
 #[derive(Clone, Debug, PartialEq)]
@@ -88,8 +94,8 @@ pub fn dop_aop(s: DVec4) -> (f64, f64) {
     (dop, aop)
 }
 
-/// Renders `field` at `t_unix_s` onto a `size_px` x `size_px` equidistant fisheye (rows in parallel,
-/// one [`LightField::eval_batch`] per row).
+/// Renders `field` at `t_unix_s` onto a `size_px` x `size_px` equidistant fisheye (pairs of rows
+/// in parallel, one [`LightField::eval_batch_weighted`] per row).
 pub fn render_sky_map(field: &dyn LightField, t_unix_s: f64, size_px: usize) -> SkyMap {
     render_sky_map_with_progress(field, t_unix_s, size_px, &|_| {})
 }
@@ -102,34 +108,106 @@ pub fn render_sky_map_with_progress(
     size_px: usize,
     rows_done: &(dyn Fn(u64) + Sync),
 ) -> SkyMap {
+    render_with(Isa::detect(), field, t_unix_s, size_px, rows_done)
+}
+
+/// The five channel rows of one image row.
+type RowMut<'a> = [&'a mut [f32]; 5];
+
+/// Per-thread buffers.
+#[derive(Default)]
+struct Scratch {
+    views: Vec<DVec3>,
+    mirrored: Vec<DVec3>,
+    cols: Vec<usize>,
+    batch: WeightedBatch,
+    out: PixelsOut,
+}
+
+/// Fills one image row: NaN below the horizon, the shaded pixels at `cols` (contiguous, as
+/// [`Fisheye::row_views`] gives them) above.
+#[allow(clippy::too_many_arguments)]
+fn shade_row(
+    isa: Isa,
+    field: &dyn LightField,
+    t_unix_s: f64,
+    weights: &[f64],
+    views: &[DVec3],
+    cols: &[usize],
+    batch: &mut WeightedBatch,
+    out: &mut PixelsOut,
+    row: RowMut<'_>,
+) {
+    let Some(&first) = cols.first() else {
+        for ch in row {
+            ch.fill(f32::NAN);
+        }
+        return;
+    };
+    debug_assert!(cols.windows(2).all(|w| w[1] == w[0] + 1), "sky pixels of a row are contiguous");
+    field.eval_batch_weighted(t_unix_s, views, weights, weights, batch);
+    let input = PixelsIn { views, basis_x: &batch.basis_x, s0: &batch.s0, s1: &batch.s1, s2: &batch.s2 };
+    pixels_with(isa, &input, out);
+    let end = first + cols.len();
+    for (ch, values) in row.into_iter().zip(&out.ch) {
+        ch[..first].fill(f32::NAN);
+        ch[first..end].copy_from_slice(values);
+        ch[end..].fill(f32::NAN);
+    }
+}
+
+/// [`render_sky_map_with_progress`] with the given kernel version (the CPU must have it).
+pub(crate) fn render_with(
+    isa: Isa,
+    field: &dyn LightField,
+    t_unix_s: f64,
+    size_px: usize,
+    rows_done: &(dyn Fn(u64) + Sync),
+) -> SkyMap {
     let fisheye = Fisheye::new(size_px);
     let n = fisheye.size_px();
     let weights = field.bands().weights_nm().to_vec();
-    let mut px = vec![[f32::NAN; 5]; n * n];
-    px.par_chunks_mut(n).enumerate().for_each_init(
-        || (Vec::<DVec3>::with_capacity(n), Vec::<usize>::with_capacity(n), StokesBatch::default()),
-        |(views, cols, batch), (row, out)| {
-            views.clear();
-            cols.clear();
-            for col in 0..n {
-                if let Some(v) = fisheye.view_of_pixel(col, row) {
-                    views.push(v);
-                    cols.push(col);
-                }
-            }
-            if !views.is_empty() {
-                field.eval_batch(t_unix_s, views, batch);
-                for (i, (&col, &v)) in cols.iter().zip(views.iter()).enumerate() {
-                    let s = meridian_stokes(v, batch.basis_x[i], batch.bands_of(i), &weights);
-                    let (dop, aop) = dop_aop(s);
-                    out[col] = [s.x as f32, s.y as f32, s.z as f32, dop as f32, aop as f32];
-                }
-            }
+    // Zeroed allocations are untouched pages: the rows are written once, on the worker threads.
+    let mut ch: [Vec<f32>; 5] = std::array::from_fn(|_| vec![0.0f32; n * n]);
+    {
+        let [c0, c1, c2, c3, c4] = &mut ch;
+        let mut top: Vec<RowMut<'_>> = c0
+            .chunks_mut(n)
+            .zip(c1.chunks_mut(n))
+            .zip(c2.chunks_mut(n))
+            .zip(c3.chunks_mut(n))
+            .zip(c4.chunks_mut(n))
+            .map(|((((a, b), c), d), e)| [a, b, c, d, e])
+            .collect();
+        // Row r pairs with its mirror n - 1 - r (the middle row of an odd size has none).
+        let bottom = top.split_off(n - n / 2);
+        let mut mirror: Vec<Option<RowMut<'_>>> = bottom.into_iter().rev().map(Some).collect();
+        mirror.resize_with(top.len(), || None);
+        let tasks: Vec<(usize, (RowMut<'_>, Option<RowMut<'_>>))> =
+            top.into_iter().zip(mirror).enumerate().collect();
+        tasks.into_par_iter().for_each_init(Scratch::default, |s, (row, (top_row, bottom_row))| {
+            fisheye.row_views(row, &mut s.views, &mut s.cols);
+            shade_row(isa, field, t_unix_s, &weights, &s.views, &s.cols, &mut s.batch, &mut s.out, top_row);
             rows_done(1);
-        },
-    );
-    let channel = |c: usize| px.par_iter().map(|p| p[c]).collect::<Vec<f32>>();
-    SkyMap { size_px: n, s0: channel(0), s1: channel(1), s2: channel(2), dop: channel(3), aop: channel(4) }
+            if let Some(bottom_row) = bottom_row {
+                Fisheye::mirror_rows(&s.views, &mut s.mirrored);
+                shade_row(
+                    isa,
+                    field,
+                    t_unix_s,
+                    &weights,
+                    &s.mirrored,
+                    &s.cols,
+                    &mut s.batch,
+                    &mut s.out,
+                    bottom_row,
+                );
+                rows_done(1);
+            }
+        });
+    }
+    let [s0, s1, s2, dop, aop] = ch;
+    SkyMap { size_px: n, s0, s1, s2, dop, aop }
 }
 
 #[cfg(test)]
@@ -254,6 +332,171 @@ mod tests {
         let (dx, dy) = (x1 - x0, y1 - y0);
         // "Up" on the image is (0, -1); counter-clockwise of up means dx < 0 (left) with dy < 0.
         assert!(dx < 0.0 && dy < 0.0, "({dx}, {dy})");
+    }
+
+    /// The renderer before the lane kernel (one `eval_batch` per row, or `eval_batch_weighted`
+    /// if `weighted`, then [`meridian_stokes`], [`dop_aop`] with libm's atan2, px by px): the
+    /// reference of the fast path.
+    fn reference_render(field: &dyn LightField, t: f64, size_px: usize, weighted: bool) -> SkyMap {
+        use skypol_polar::StokesBatch;
+        let fisheye = Fisheye::new(size_px);
+        let n = fisheye.size_px();
+        let weights = field.bands().weights_nm().to_vec();
+        let mut px = vec![[f32::NAN; 5]; n * n];
+        let (mut batch, mut wb) = (StokesBatch::default(), WeightedBatch::default());
+        for (row, out) in px.chunks_mut(n).enumerate() {
+            let (views, cols): (Vec<DVec3>, Vec<usize>) =
+                (0..n).filter_map(|c| fisheye.view_of_pixel(c, row).map(|v| (v, c))).unzip();
+            if views.is_empty() {
+                continue;
+            }
+            let stokes: Vec<DVec4> = if weighted {
+                field.eval_batch_weighted(t, &views, &weights, &weights, &mut wb);
+                (0..views.len())
+                    .map(|i| {
+                        let s = DVec4::new(wb.s0[i], wb.s1[i], wb.s2[i], 0.0);
+                        meridian_stokes(views[i], wb.basis_x[i], &[s], &[1.0])
+                    })
+                    .collect()
+            } else {
+                field.eval_batch(t, &views, &mut batch);
+                (0..views.len())
+                    .map(|i| meridian_stokes(views[i], batch.basis_x[i], batch.bands_of(i), &weights))
+                    .collect()
+            };
+            for ((&col, s), _) in cols.iter().zip(stokes).zip(&views) {
+                let (dop, aop) = dop_aop(s);
+                out[col] = [s.x as f32, s.y as f32, s.z as f32, dop as f32, aop as f32];
+            }
+        }
+        let channel = |c: usize| px.iter().map(|p| p[c]).collect::<Vec<f32>>();
+        SkyMap {
+            size_px: n,
+            s0: channel(0),
+            s1: channel(1),
+            s2: channel(2),
+            dop: channel(3),
+            aop: channel(4),
+        }
+    }
+
+    /// Distance of two f32 in ulp (0 for two NaN).
+    fn ulps(a: f32, b: f32) -> u32 {
+        if a.is_nan() || b.is_nan() {
+            return if a.is_nan() && b.is_nan() { 0 } else { u32::MAX };
+        }
+        let key = |x: f32| {
+            if x.is_sign_negative() { -((x.to_bits() & 0x7fff_ffff) as i64) } else { x.to_bits() as i64 }
+        };
+        (key(a) - key(b)).unsigned_abs().min(u32::MAX as u64) as u32
+    }
+
+    /// Checks the fast map against the reference: S0, S1, S2, DoP bit for bit; AoP within 1 f32 ulp
+    /// or 1e-15 rad (vmath's atan2 is within 2 ulp of libm's, and the wrap into [-pi/2, pi/2)
+    /// rounds to multiples of ulp(pi/2) near 0). Returns the number of AoP values not identical.
+    fn assert_matches_reference(map: &SkyMap, reference: &SkyMap) -> usize {
+        assert_eq!(map.size_px, reference.size_px);
+        let bits = |v: &[f32]| v.iter().map(|x| x.to_bits()).collect::<Vec<u32>>();
+        for (name, a, b) in [
+            ("S0", &map.s0, &reference.s0),
+            ("S1", &map.s1, &reference.s1),
+            ("S2", &map.s2, &reference.s2),
+            ("DoP", &map.dop, &reference.dop),
+        ] {
+            assert!(bits(a) == bits(b), "{name} differs from the reference");
+        }
+        let mut differ = 0;
+        for (i, (a, b)) in map.aop.iter().zip(&reference.aop).enumerate() {
+            if a.to_bits() != b.to_bits() {
+                differ += 1;
+                assert!(ulps(*a, *b) <= 1 || (a - b).abs() <= 1e-15, "AoP pixel {i}: {a} vs {b}");
+            }
+        }
+        differ
+    }
+
+    #[test]
+    fn fast_path_equals_the_reference_for_spectral_fields() {
+        // The default eval_batch_weighted sums the bands in the reference's order: same bits.
+        let bands = SpectralBands::new(vec![400.0, 450.0, 550.0], vec![10.0, 30.0, 7.5]).unwrap();
+        for (n, e) in
+            [(1, DVec3::X), (2, DVec3::Z), (33, DVec3::new(0.3, 0.8, 0.1)), (64, DVec3::new(-0.2, 0.1, 0.9))]
+        {
+            let field = FixedEVector { bands: bands.clone(), e: e.normalize() };
+            let map = render_sky_map(&field, 0.0, n);
+            let reference = reference_render(&field, 0.0, n, false);
+            assert_matches_reference(&map, &reference);
+        }
+    }
+
+    fn clear_and_cloudy_skies() -> Vec<Box<dyn LightField>> {
+        use skypol_sky::{CloudLayer, CloudParams, RayleighSky, Site, SkyParams, SunPosition, SunSource};
+        let site = Site::with_standard_atmosphere(0.5, 2.0, 100.0).unwrap();
+        let sun = SunPosition::new(50f64.to_radians(), 120f64.to_radians()).unwrap();
+        let params = SkyParams { d_max: 0.8, rho: 0.0279, ..SkyParams::default() };
+        let bands = SpectralBands::uniform(355.0, 705.0, 8).unwrap();
+        let sky = || RayleighSky::new(site, SunSource::Fixed(sun), bands.clone(), params).unwrap();
+        let clouds = CloudLayer::new(sky(), SunSource::Fixed(sun), CloudParams::default()).unwrap();
+        vec![Box::new(sky()), Box::new(clouds)]
+    }
+
+    #[test]
+    fn fast_path_equals_the_weighted_reference_for_real_skies() {
+        for field in clear_and_cloudy_skies() {
+            let n = 129;
+            let map = render_sky_map(field.as_ref(), 0.0, n);
+            let differ = assert_matches_reference(&map, &reference_render(field.as_ref(), 0.0, n, true));
+            assert!(differ * 100 < n * n, "{differ} AoP values off by 1 ulp");
+        }
+    }
+
+    /// Against the spectral reference the sky's fused weighted sums may differ by the rounding of
+    /// reordered sums (~1e-15 relative): every value within 1e-12 of the pixel's scale.
+    #[test]
+    fn fast_path_is_within_1e_12_of_the_spectral_reference_for_real_skies() {
+        for field in clear_and_cloudy_skies() {
+            let n = 97;
+            let map = render_sky_map(field.as_ref(), 0.0, n);
+            let r = reference_render(field.as_ref(), 0.0, n, false);
+            for i in 0..n * n {
+                if r.s0[i].is_nan() {
+                    assert!(map.s0[i].is_nan() && map.aop[i].is_nan());
+                    continue;
+                }
+                let scale = r.s0[i] as f64;
+                let close = |a: f32, b: f32, tol: f64| ulps(a, b) <= 1 || ((a - b) as f64).abs() <= tol;
+                for (a, b) in [(map.s0[i], r.s0[i]), (map.s1[i], r.s1[i]), (map.s2[i], r.s2[i])] {
+                    assert!(close(a, b, 1e-12 * scale), "pixel {i}: {a} vs {b}");
+                }
+                assert!(close(map.dop[i], r.dop[i], 1e-12), "pixel {i}");
+                let dop = (r.dop[i] as f64).max(1e-300);
+                assert!(close(map.aop[i], r.aop[i], 1e-12 / dop + 1e-15), "pixel {i}");
+            }
+        }
+    }
+
+    #[test]
+    fn every_kernel_version_gives_the_same_bits() {
+        use crate::map_kernel::Isa;
+        for field in clear_and_cloudy_skies() {
+            let base = render_with(Isa::Baseline, field.as_ref(), 0.0, 77, &|_| {});
+            for isa in [Isa::Avx2, Isa::Avx512] {
+                if !isa.available() {
+                    eprintln!("{isa:?} not available on this CPU: not compared");
+                    continue;
+                }
+                let m = render_with(isa, field.as_ref(), 0.0, 77, &|_| {});
+                for (a, b) in [
+                    (&base.s0, &m.s0),
+                    (&base.s1, &m.s1),
+                    (&base.s2, &m.s2),
+                    (&base.dop, &m.dop),
+                    (&base.aop, &m.aop),
+                ] {
+                    assert!(a.iter().zip(b).all(|(x, y)| x.to_bits() == y.to_bits()), "{isa:?}");
+                }
+            }
+        }
     }
 
     /// The angle between two AoPs modulo 180 deg, in `[0, pi/2]`.
