@@ -156,7 +156,8 @@ fn shade_row(
     }
 }
 
-/// [`render_sky_map_with_progress`] with the given kernel version (the CPU must have it).
+/// [`render_sky_map_with_progress`] with the given kernel version (or the best one below it that
+/// this CPU runs).
 pub(crate) fn render_with(
     isa: Isa,
     field: &dyn LightField,
@@ -479,9 +480,9 @@ mod tests {
     fn every_kernel_version_gives_the_same_bits() {
         use crate::map_kernel::Isa;
         for field in clear_and_cloudy_skies() {
-            let base = render_with(Isa::Baseline, field.as_ref(), 0.0, 77, &|_| {});
+            let base = render_with(Isa::Plain, field.as_ref(), 0.0, 77, &|_| {});
             for isa in [Isa::Avx2, Isa::Avx512] {
-                if !isa.available() {
+                if !isa.is_available() {
                     eprintln!("{isa:?} not available on this CPU: not compared");
                     continue;
                 }

@@ -10,6 +10,7 @@
 
 use glam::DVec3;
 use skypol_polar::wrap_signed_quarter_turn_rad;
+pub(crate) use skypol_vmath::Isa;
 use std::f64::consts::{FRAC_PI_2, PI};
 
 /// Lanes per step.
@@ -151,55 +152,15 @@ fn pixels_avx512(input: &PixelsIn<'_>, out: &mut PixelsOut) {
     pixels_generic(input, out);
 }
 
-/// Which compiled version of the kernel runs.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub(crate) enum Isa {
-    /// The target's baseline (SSE2 on x86-64).
-    Baseline,
-    /// AVX2 (x86-64 only).
-    Avx2,
-    /// AVX-512 F + DQ + VL (x86-64 only).
-    Avx512,
-}
-
-impl Isa {
-    /// The best version this CPU runs.
-    pub(crate) fn detect() -> Self {
-        #[cfg(target_arch = "x86_64")]
-        {
-            if std::arch::is_x86_feature_detected!("avx512f")
-                && std::arch::is_x86_feature_detected!("avx512dq")
-                && std::arch::is_x86_feature_detected!("avx512vl")
-            {
-                return Isa::Avx512;
-            }
-            if std::arch::is_x86_feature_detected!("avx2") {
-                return Isa::Avx2;
-            }
-        }
-        Isa::Baseline
-    }
-
-    /// Whether this CPU can run `self`.
-    #[cfg(test)]
-    pub(crate) fn available(self) -> bool {
-        match self {
-            Isa::Baseline => true,
-            Isa::Avx2 => matches!(Self::detect(), Isa::Avx2 | Isa::Avx512),
-            Isa::Avx512 => Self::detect() == Isa::Avx512,
-        }
-    }
-}
-
-/// The five output channels of a row of pixels, with the given kernel version (the caller checks
-/// that the CPU has it, e.g. with [`Isa::detect`]).
+/// The five output channels of a row of pixels, with the given kernel version (or the best one
+/// below it that this CPU runs).
 pub(crate) fn pixels_with(isa: Isa, input: &PixelsIn<'_>, out: &mut PixelsOut) {
-    match isa {
+    match isa.at_most() {
         #[cfg(target_arch = "x86_64")]
-        // SAFETY: `Isa::detect` (or the test's `available`) found AVX-512 F/DQ/VL on this CPU.
+        // SAFETY: `at_most` checked that this CPU runs AVX-512 F/DQ/VL.
         Isa::Avx512 => unsafe { pixels_avx512(input, out) },
         #[cfg(target_arch = "x86_64")]
-        // SAFETY: AVX2 was detected on this CPU.
+        // SAFETY: `at_most` checked that this CPU runs AVX2.
         Isa::Avx2 => unsafe { pixels_avx2(input, out) },
         _ => pixels_baseline(input, out),
     }
