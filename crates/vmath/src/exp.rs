@@ -14,8 +14,9 @@
 //!    intermediate normal: 2^(k-1) x 2 for k > 0 (so e^x up to f64::MAX), 2^(k+54) x 2^-54 for
 //!    k <= 0 (the subnormal results are rounded once, correctly, from e^r 2^(k+54)).
 //!
-//! Special values by selects (no branch): x > 709.78 gives +inf, x < -745.14 gives +0, NaN gives
-//! NaN, exp(+-0) = 1 exactly, exp(+inf) = +inf, exp(-inf) = 0.
+//! Special values without branches: x > 709.78 gives +inf (a select), x < -745.1332 gives +0
+//! (by the clamp at -746 and the final rounding), NaN gives NaN (propagated), exp(+-0) = 1
+//! exactly, exp(+inf) = +inf, exp(-inf) = 0.
 //!
 //! **Error bound: <= 1 ulp** of the correctly rounded result for all normal results (tested
 //! against libm's `f64::exp` over millions of arguments in [-708, 709.78], dense near 0 and near
@@ -36,8 +37,6 @@ const LN2_HI: f64 = f64::from_bits(0x3fe6_2e42_fee0_0000);
 const LN2_LO: f64 = f64::from_bits(0x3dea_39ef_3579_3c76);
 /// Above this e^x overflows (ln(f64::MAX) = 709.782712893384).
 const OVERFLOW_ABOVE: f64 = 709.782_712_893_384;
-/// Below this e^x rounds to 0 (ln(2^-1075) = -745.1332191019412; -745.14 leaves margin).
-const ZERO_BELOW: f64 = -745.14;
 
 /// Chebyshev fit of (e^r - 1 - r) / r^2 on [-ln2/2, ln2/2], highest degree first (degree 9;
 /// approximation error 1.05e-16 in Q, 1.3e-17 = 0.06 ulp in e^r).
@@ -59,7 +58,7 @@ const TWO_POW_M54: f64 = 1.0 / 18_014_398_509_481_984.0;
 
 /// e^x, with a maximum error of 1 ulp (see the module docs): branch-free straight-line code that
 /// vectorises when inlined into a loop. `exp(0) = 1` exactly; `x > 709.78` gives `+inf`,
-/// `x < -745.14` gives `+0`, NaN gives NaN; subnormal results within 2^-1074 of e^x.
+/// `x < -745.1332` gives `+0`, NaN gives NaN; subnormal results within 2^-1074 of e^x.
 #[inline(always)]
 pub fn exp(x: f64) -> f64 {
     exp_impl::<false>(x)
@@ -106,10 +105,10 @@ fn exp_impl<const NONPOSITIVE: bool>(x: f64) -> f64 {
     let bits = (t + adj).to_bits();
     let scale = f64::from_bits(bits.wrapping_add(1023) << 52);
     let y = p * scale * second;
-    // Thresholds (inf and -inf are handled by the clamp: 710 overflows, -746 underflows).
-    let y = if !NONPOSITIVE && x > OVERFLOW_ABOVE { f64::INFINITY } else { y };
-    let y = if x < ZERO_BELOW { 0.0 } else { y };
-    if x.is_nan() { x } else { y }
+    // Overflow threshold (710 and +inf overflow through the clamp). No select is needed below:
+    // for x < ln(2^-1075) = -745.1332 (and -inf, clamped to -746) the single rounding of
+    // p 2^(k+54) 2^-54 < 2^-1075 gives +0, and a NaN propagates through every operation.
+    if !NONPOSITIVE && x > OVERFLOW_ABOVE { f64::INFINITY } else { y }
 }
 
 #[cfg(test)]
@@ -190,6 +189,12 @@ mod tests {
             let x = -708.4 - 36.73 * g.next();
             let (a, b) = (exp(x), x.exp());
             assert!(ulp_diff(a, b) <= 1, "{x}: {a:e} vs {b:e}");
+        }
+        // Below ln(2^-1075) the result is +0 without a select (module docs).
+        for _ in 0..200_000 {
+            let x = -745.133_3 - 0.866_7 * g.next();
+            assert_eq!(exp(x).to_bits(), 0, "{x}");
+            assert_eq!(exp_nonpositive(x).to_bits(), 0, "{x}");
         }
         assert_eq!(exp(-745.14), 0.0);
         assert_eq!(exp(-746.0), 0.0);
