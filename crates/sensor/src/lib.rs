@@ -40,6 +40,7 @@ pub mod log104;
 pub mod photodiode;
 pub mod polarizer;
 pub mod presets;
+mod projection;
 pub mod quadrature;
 pub mod sample;
 pub mod sensor;

@@ -26,12 +26,14 @@ use glam::{DMat3, DQuat, DVec3, DVec4};
 use rand::Rng;
 use rand_distr::{Distribution, StandardNormal};
 use skypol_polar::{LightField, SpectralBands, Stokes, WeightedBatch, wrap_half_turn_rad};
+use skypol_vmath::Isa;
 
 use crate::ad7734::{Ad7734, CHANNELS_PER_CHIP, MAX_CONVERSION_RATE_HZ};
 use crate::error::SensorError;
 use crate::geometry::{PolOpUnit, heading_of};
 use crate::photodiode::Photodiode;
 use crate::polarizer::WireGrid;
+use crate::projection::{Rays, diode_power};
 use crate::quadrature::{Aperture, ConeRule};
 use crate::sample::{Flags, Sample};
 
@@ -63,6 +65,8 @@ pub struct Sensor {
     rules: Vec<ConeRule>,
     unit_rule: Vec<usize>,
     axes_body: Vec<[DVec3; 2]>,
+    /// Kernel level of the per-diode projection ([`crate::projection`]; all give the same bits).
+    isa: Isa,
 }
 
 /// Reusable buffers of [`Sensor::sample_into`] (one per thread).
@@ -84,8 +88,10 @@ pub struct Workspace {
 struct RayEval {
     rule: usize,
     attitude: DQuat,
-    basis_x: Vec<DVec3>,
-    basis_y: Vec<DVec3>,
+    /// Components of each ray's Stokes basis axis x (structure of arrays).
+    bx: [Vec<f64>; 3],
+    /// Components of each ray's second basis axis y = k x x.
+    by: [Vec<f64>; 3],
     a: Vec<f64>,
     b1: Vec<f64>,
     b2: Vec<f64>,
@@ -242,7 +248,7 @@ impl Sensor {
             unit_rule.push(idx);
         }
         let axes_body = p.units.iter().map(|u| [u.axis_body(0), u.axis_body(1)]).collect();
-        Ok(Self { params, rules, unit_rule, axes_body })
+        Ok(Self { params, rules, unit_rule, axes_body, isa: Isa::detect() })
     }
 
     /// The parameters.
@@ -356,12 +362,17 @@ impl Sensor {
         e.rule = rule;
         e.attitude = attitude;
         let n = r.len();
-        let basis_x = &ws.batch.basis_x[..n];
-        e.basis_x.clear();
-        e.basis_x.extend_from_slice(basis_x);
-        // Propagation k = -view; second basis axis y = k x x.
-        e.basis_y.clear();
-        e.basis_y.extend(ws.views.iter().zip(basis_x).map(|(v, x)| (-*v).cross(*x)));
+        for c in e.bx.iter_mut().chain(e.by.iter_mut()) {
+            c.clear();
+        }
+        for (v, x) in ws.views.iter().zip(&ws.batch.basis_x[..n]) {
+            // Propagation k = -view; second basis axis y = k x x.
+            let y = (-*v).cross(*x);
+            for k in 0..3 {
+                e.bx[k].push(x[k]);
+                e.by[k].push(y[k]);
+            }
+        }
         // a = sum_b c0_b S0_b, b1 = sum_b c1_b S1_b, b2 = sum_b c1_b S2_b (band-integrated by the
         // light field itself: the spectral vectors are never stored).
         e.a.clear();
@@ -424,29 +435,18 @@ impl Sensor {
             let rule = self.unit_rule[i];
             let k = self.ray_eval(light, t_unix_s, rule, q, ws);
             let e = &ws.evals[k];
-            let w = &self.rules[rule].weights_sr;
+            let rays = Rays {
+                w: &self.rules[rule].weights_sr,
+                bx: [&e.bx[0], &e.bx[1], &e.bx[2]],
+                by: [&e.by[0], &e.by[1], &e.by[2]],
+                a: &e.a,
+                b1: &e.b1,
+                b2: &e.b2,
+            };
             let mut currents = [0.0; 2];
             for (j, current_out) in currents.iter_mut().enumerate() {
                 let axis = q * self.axes_body[i][j];
-                let power: f64 = w
-                    .iter()
-                    .zip(&e.basis_x)
-                    .zip(&e.basis_y)
-                    .zip(&e.a)
-                    .zip(&e.b1)
-                    .zip(&e.b2)
-                    .map(|(((((wr, bx), by), ea), eb1), eb2)| {
-                        let ax = axis.dot(*bx);
-                        let ay = axis.dot(*by);
-                        let n2 = ax * ax + ay * ay;
-                        let (c2, s2) = if n2 > 0.0 {
-                            ((ax * ax - ay * ay) / n2, 2.0 * ax * ay / n2)
-                        } else {
-                            (0.0, 0.0)
-                        };
-                        wr * (ea + c2 * eb1 + s2 * eb2)
-                    })
-                    .sum();
+                let power = diode_power(self.isa, axis, &rays);
                 let mut current = unit.gain[j] * pd.area_m2 * power + pd.dark_current_a;
                 if p.noise {
                     let z: f64 = StandardNormal.sample(rng);
