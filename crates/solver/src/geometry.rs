@@ -26,7 +26,7 @@ use crate::solution::SolveError;
 pub(crate) const TWO_LN10: f64 = 2.0 * LN_10;
 
 /// cos/sin of the doubled installation angles of one unit.
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Copy, Debug, Default)]
 pub(crate) struct Trig {
     pub c1: f64,
     pub s1: f64,
@@ -93,6 +93,56 @@ pub(crate) fn validate_units(units: &[PolOpUnit]) -> Result<Vec<Trig>, SolveErro
         )));
     }
     Ok(trig)
+}
+
+/// Units up to this count get their validated trig tables from [`with_trig_table`] without
+/// allocation (and from its per-thread cache).
+pub(crate) const TABLE_UNITS: usize = 8;
+
+/// The last unit list validated by [`with_trig_table`] on this thread and its tables.
+struct LastUnits {
+    n: usize,
+    bits: [[u64; 2]; TABLE_UNITS],
+    trig: [Trig; TABLE_UNITS],
+}
+
+thread_local! {
+    static LAST_UNITS: std::cell::RefCell<LastUnits> = const {
+        std::cell::RefCell::new(LastUnits {
+            n: 0,
+            bits: [[0; 2]; TABLE_UNITS],
+            trig: [Trig { c1: 0.0, s1: 0.0, c2: 0.0, s2: 0.0 }; TABLE_UNITS],
+        })
+    };
+}
+
+/// `f(validate_units(units)?)`, without allocation for up to [`TABLE_UNITS`] units, and without
+/// recomputing the trigonometry when this thread validated the same angles (bit for bit) last:
+/// per-sample entry points such as [`crate::solve_wls`] are called with one unit list for a whole
+/// run. The tables are the same bits either way (the cache holds what `validate_units` computed);
+/// only successful validations are cached.
+pub(crate) fn with_trig_table<R>(units: &[PolOpUnit], f: impl FnOnce(&[Trig]) -> R) -> Result<R, SolveError> {
+    let n = units.len();
+    if n > TABLE_UNITS || n == 0 {
+        return validate_units(units).map(|t| f(&t));
+    }
+    let mut bits = [[0u64; 2]; TABLE_UNITS];
+    for (b, u) in bits.iter_mut().zip(units) {
+        *b = [u.alpha1_rad.to_bits(), u.alpha2_rad.to_bits()];
+    }
+    LAST_UNITS.with(|c| {
+        // A re-entrant call from `f` (none today) just skips the cache.
+        let Ok(mut c) = c.try_borrow_mut() else {
+            return validate_units(units).map(|t| f(&t));
+        };
+        if !(c.n == n && c.bits[..n] == bits[..n]) {
+            let v = validate_units(units)?;
+            c.trig[..n].copy_from_slice(&v);
+            c.bits = bits;
+            c.n = n;
+        }
+        Ok(f(&c.trig[..n]))
+    })
 }
 
 /// Checks that a pair of units can determine phi on its own.

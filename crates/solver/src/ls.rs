@@ -34,7 +34,9 @@
 
 use std::f64::consts::PI;
 
-use crate::geometry::{TWO_LN10, Trig, cond_from_normal, validate_units, validate_voltages};
+use crate::geometry::{
+    TABLE_UNITS, TWO_LN10, Trig, cond_from_normal, validate_units, validate_voltages, with_trig_table,
+};
 use crate::ls_batch;
 use crate::model::PolOpUnit;
 use crate::solution::{COND_LIMIT, MIN_DEGREE, Solution, SolveError, SolveFlags};
@@ -225,11 +227,18 @@ pub fn solve_wls(
     units: &[PolOpUnit],
     sigmas_v: Option<&[f64]>,
 ) -> Result<Solution, SolveError> {
-    let trig = validate_units(units)?;
-    validate_voltages(voltages_v, units.len())?;
+    // Validated geometry without allocation (and cached per thread: see `with_trig_table`).
+    with_trig_table(units, |trig| wls_checked(trig, voltages_v, sigmas_v))?
+}
+
+/// [`solve_wls`] after the geometry check: validates voltages and sigmas, then solves with the
+/// ratios and weights on the stack (up to [`TABLE_UNITS`] units).
+fn wls_checked(trig: &[Trig], voltages_v: &[f64], sigmas_v: Option<&[f64]>) -> Result<Solution, SolveError> {
+    let n = trig.len();
+    validate_voltages(voltages_v, n)?;
     if let Some(s) = sigmas_v {
-        if s.len() != units.len() {
-            return Err(SolveError::LengthMismatch { voltages: s.len(), units: units.len() });
+        if s.len() != n {
+            return Err(SolveError::LengthMismatch { voltages: s.len(), units: n });
         }
         for (i, &x) in s.iter().enumerate() {
             if !(x.is_finite() && x > 0.0) {
@@ -237,27 +246,43 @@ pub fn solve_wls(
             }
         }
     }
-    let ratios: Vec<f64> = voltages_v.iter().map(|&v| ratio(v)).collect();
-    let mut sol = ls_core(&trig, &ratios, None);
-    let mut weights = vec![1.0; units.len()];
+    let mut stack = [0.0; 2 * TABLE_UNITS];
+    let mut heap = Vec::new();
+    let buf: &mut [f64] = if n <= TABLE_UNITS {
+        &mut stack[..2 * n]
+    } else {
+        heap.resize(2 * n, 0.0);
+        &mut heap
+    };
+    let (ratios, weights) = buf.split_at_mut(n);
+    for (q, &v) in ratios.iter_mut().zip(voltages_v) {
+        *q = ratio(v);
+    }
+    Ok(wls_core(trig, ratios, weights, sigmas_v))
+}
+
+/// The WLS iteration (module documentation): the LS solution, then [`WLS_ITERATIONS`]
+/// re-weighted solves. `weights` is scratch space of one entry per unit.
+fn wls_core(trig: &[Trig], ratios: &[f64], weights: &mut [f64], sigmas_v: Option<&[f64]>) -> Solution {
+    let mut sol = ls_core(trig, ratios, None);
     for _ in 0..WLS_ITERATIONS {
         if sol.flags.contains(SolveFlags::SINGULAR) {
             break;
         }
         let (r1, r2) = (sol.d * (2.0 * sol.phi_rad).cos(), sol.d * (2.0 * sol.phi_rad).sin());
-        for (k, (t, &q)) in trig.iter().zip(&ratios).enumerate() {
+        for (k, (t, &q)) in trig.iter().zip(ratios).enumerate() {
             let s = TWO_LN10 * q * (1.0 + r1 * t.c2 + r2 * t.s2);
             let sigma = sigmas_v.map_or(1.0, |s| s[k]);
             let scale = (s.abs() * sigma).max(1e-12);
             weights[k] = 1.0 / (scale * scale);
         }
-        let next = ls_core(&trig, &ratios, Some(&weights));
+        let next = ls_core(trig, ratios, Some(weights));
         if next.flags.contains(SolveFlags::SINGULAR) {
             break;
         }
         sol = next;
     }
-    Ok(sol)
+    sol
 }
 
 /// A least-squares solver for a fixed set of units: validates the geometry once and precomputes
@@ -276,6 +301,12 @@ impl LsSolver {
     /// Number of units (voltages per sample).
     pub fn n_units(&self) -> usize {
         self.trig.len()
+    }
+
+    /// Weighted least squares ([`solve_wls`]) for these units, without allocation for up to 8
+    /// units; the same result as [`solve_wls`] bit for bit.
+    pub fn solve_wls(&self, voltages_v: &[f64], sigmas_v: Option<&[f64]>) -> Result<Solution, SolveError> {
+        wls_checked(&self.trig, voltages_v, sigmas_v)
     }
 
     /// Solves one sample (bias-corrected voltages, one per unit).

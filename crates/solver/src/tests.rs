@@ -405,3 +405,38 @@ fn overflowing_residual_is_flagged() {
     assert!(sol.flags.contains(crate::SolveFlags::RESIDUAL_OVERFLOW), "{}", sol.flags);
     assert!(!sol.flags.is_good());
 }
+
+#[test]
+fn wls_geometry_cache_and_stack_buffers_change_nothing() {
+    // solve_wls (cached per-thread geometry, stack buffers) equals LsSolver::solve_wls (tables
+    // computed once) bit for bit, across switches between unit lists, for N = 3, 8 (stack) and
+    // 12 (heap), and errors are still reported for a bad list after a good one was cached.
+    let bits =
+        |s: &Solution| [s.phi_rad.to_bits(), s.d.to_bits(), s.residual.to_bits(), s.condition.to_bits()];
+    let sets = [paper_units(), evenly_spaced_units(8), evenly_spaced_units(12), paper_units()];
+    for (i, units) in sets.iter().enumerate() {
+        let solver = LsSolver::new(units).unwrap();
+        let sig: Vec<f64> = (0..units.len()).map(|k| 1e-3 * (1.0 + k as f64)).collect();
+        for k in 0..50 {
+            let mut v = model_voltages(k as f64 * 0.063, 0.2 + 0.015 * k as f64, units);
+            for (j, x) in v.iter_mut().enumerate() {
+                *x += 2e-3 * ((k * 7 + j + i) as f64).sin();
+            }
+            for sigmas in [None, Some(sig.as_slice())] {
+                let a = solve_wls(&v, units, sigmas).unwrap();
+                let b = solver.solve_wls(&v, sigmas).unwrap();
+                assert_eq!(bits(&a), bits(&b), "set {i} sample {k}");
+                assert_eq!(a.flags, b.flags);
+            }
+        }
+    }
+    let parallel = vec![PolOpUnit::crossed(0.2); 3];
+    assert!(matches!(solve_wls(&[0.1, 0.1, 0.1], &parallel, None), Err(SolveError::DegenerateGeometry(_))));
+    let nan_units = vec![PolOpUnit::crossed(0.0), PolOpUnit::crossed(f64::NAN), PolOpUnit::crossed(1.0)];
+    assert!(matches!(
+        solve_wls(&[0.1, 0.1, 0.1], &nan_units, None),
+        Err(SolveError::NonFiniteAngle { index: 1 })
+    ));
+    assert!(solve_wls(&[0.1, 0.1, 0.1], &paper_units(), Some(&[1.0, 0.0, 1.0])).is_err());
+    assert!(solve_wls(&[0.1, f64::NAN, 0.1], &paper_units(), None).is_err());
+}
