@@ -6,6 +6,9 @@
 //! * `sky_batch_4096`: one thread, a batch of 4096 random upper-hemisphere directions, for
 //!   `RayleighSky` with 1 and 55 bands, `BerrySky` with 1 and 55 bands, and the default
 //!   `CloudLayer` (cover 0.4) over the Rayleigh sky with 1 and 55 bands.
+//! * `sky_weighted_4096`: the same batch through `eval_batch_weighted` (band-integrated S0, S1,
+//!   S2, as the sensor and the renderer use it) for Rayleigh and clouds over Rayleigh, 1, 8 and
+//!   55 bands.
 //! * `sky_1m_all_threads`: 1 M random upper-hemisphere directions split into batches of 4096 over
 //!   rayon's pool (all cores), 1 band and 55 bands (issue 2's benchmark).
 //!
@@ -19,7 +22,7 @@ use glam::DVec3;
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
-use skypol_polar::{LightField, SpectralBands, StokesBatch};
+use skypol_polar::{LightField, SpectralBands, StokesBatch, WeightedBatch};
 use skypol_sky::{
     BerrySky, CloudLayer, CloudParams, NeutralPointSeparation, RayleighSky, Site, SkyParams, SunPosition,
 };
@@ -92,6 +95,29 @@ fn batch_4096(c: &mut Criterion) {
     group.finish();
 }
 
+/// The fused band-weighted path (`eval_batch_weighted`, as the sensor and the renderer call it):
+/// Rayleigh (fused kernel) and clouds over Rayleigh (fused), 1, 8 and 55 bands, one thread.
+fn weighted_4096(c: &mut Criterion) {
+    let views = hemisphere(4096, 1);
+    let mut group = c.benchmark_group("sky_weighted_4096");
+    group.throughput(Throughput::Elements(views.len() as u64));
+    for nb in [1, 8, 55] {
+        let models: Vec<(&str, Box<dyn LightField>)> =
+            vec![("rayleigh", Box::new(rayleigh(nb))), ("rayleigh_clouds", Box::new(clouds(rayleigh(nb))))];
+        let w: Vec<f64> = (0..nb).map(|b| 1.0 + 0.01 * b as f64).collect();
+        for (name, field) in &models {
+            let mut out = WeightedBatch::default();
+            group.bench_function(BenchmarkId::new(*name, format!("{nb}_bands")), |b| {
+                b.iter(|| {
+                    field.eval_batch_weighted(black_box(0.0), black_box(&views), &w, &w, &mut out);
+                    black_box(out.s0.last().copied())
+                })
+            });
+        }
+    }
+    group.finish();
+}
+
 fn million_all_threads(c: &mut Criterion) {
     let views = hemisphere(1 << 20, 2);
     let mut group = c.benchmark_group("sky_1m_all_threads");
@@ -114,5 +140,5 @@ fn million_all_threads(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, batch_4096, million_all_threads);
+criterion_group!(benches, batch_4096, weighted_4096, million_all_threads);
 criterion_main!(benches);

@@ -407,3 +407,19 @@ fn plain_and_avx2_kernels_are_bit_identical() {
         assert!(plain == avx512, "{nb} bands: the plain and AVX-512 builds differ");
     }
 }
+
+/// Empty batches, and a NaN view (zeros and a NaN basis, as the scalar code: never a panic).
+#[test]
+fn empty_batches_and_nan_views() {
+    let s = sky_with(30.0, 10.0, 0.75, RHO_AIR_BODHAINE_1999, bands_n(8));
+    let mut batch = StokesBatch::default();
+    s.eval_batch(0.0, &[], &mut batch);
+    assert!(batch.basis_x.is_empty() && batch.s.is_empty());
+    let mut w = skypol_polar::WeightedBatch::default();
+    s.eval_batch_weighted(0.0, &[], &[1.0; 8], &[1.0; 8], &mut w);
+    assert!(w.is_empty());
+    let nan = DVec3::new(f64::NAN, 0.0, f64::NAN);
+    s.eval_batch(0.0, &[nan, DVec3::Z], &mut batch);
+    assert!(batch.bands_of(0).iter().all(|v| *v == DVec4::ZERO));
+    assert!(batch.bands_of(1)[0].x > 0.0);
+}
