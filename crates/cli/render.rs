@@ -14,8 +14,7 @@ use std::time::Instant;
 
 use anyhow::Context;
 use indicatif::{ProgressBar, ProgressStyle};
-use rayon::prelude::*;
-use skypol_render::{MapHeader, Preview, SkyMap, encode_exr, encode_png, preview_attributes};
+use skypol_render::{MapHeader, SkyMap, encode_products_with, preview_attributes};
 use skypol_sim::Scenario;
 use skypol_sim::io::{OutDirError, OutDirPolicy, prepare_out_dir, write_atomic};
 use skypol_sim::scenario::site::parse_utc;
@@ -295,30 +294,32 @@ pub fn run(args: Args) -> anyhow::Result<()> {
 }
 
 /// Encodes and writes `sky.exr` and the three PNG previews into `dir` (each atomically); returns the
-/// encoding and writing wall times (s).
+/// encoding wall time and the writing time left after it (s). The four files are encoded
+/// concurrently on rayon's pool ([`encode_products_with`]) and each is written, on a writer thread,
+/// as soon as it is ready, so that the disk (write + fsync) overlaps the encoding of the others.
 fn write_frame(dir: &Path, map: &SkyMap, header: &MapHeader) -> anyhow::Result<(f64, f64)> {
     std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
     let t_enc = Instant::now();
-    // The EXR compresses its blocks in parallel; the PNG encoders are serial, so run them beside it.
-    let (exr, pngs) = rayon::join(
-        || encode_exr(map, header),
-        || {
-            [("radiance.png", Preview::Radiance), ("dop.png", Preview::Dop), ("aop.png", Preview::Aop)]
-                .into_par_iter()
-                .map(|(name, p)| encode_png(map, p).map(|b| (name, b)))
-                .collect::<Result<Vec<_>, _>>()
-        },
-    );
-    let (exr, pngs) = (exr?, pngs?);
-    let encode_s = t_enc.elapsed().as_secs_f64();
-    let t_write = Instant::now();
-    let path = dir.join("sky.exr");
-    write_atomic(&path, &exr).with_context(|| format!("writing {}", path.display()))?;
-    for (name, bytes) in pngs {
-        let path = dir.join(name);
-        write_atomic(&path, &bytes).with_context(|| format!("writing {}", path.display()))?;
-    }
-    Ok((encode_s, t_write.elapsed().as_secs_f64()))
+    let (tx, rx) = std::sync::mpsc::channel::<(&'static str, Vec<u8>)>();
+    std::thread::scope(|scope| {
+        let writer = scope.spawn(move || -> anyhow::Result<()> {
+            for (name, bytes) in rx {
+                let path = dir.join(name);
+                write_atomic(&path, &bytes).with_context(|| format!("writing {}", path.display()))?;
+            }
+            Ok(())
+        });
+        // A failed writer drops the receiver: later sends fail and are ignored; its error is returned.
+        let encoded = encode_products_with(map, header, &|name, bytes| {
+            let _ = tx.send((name, bytes));
+        });
+        drop(tx);
+        let encode_s = t_enc.elapsed().as_secs_f64();
+        let written = writer.join().map_err(|_| anyhow::anyhow!("the file writer thread panicked"))?;
+        encoded?;
+        written?;
+        Ok((encode_s, t_enc.elapsed().as_secs_f64() - encode_s))
+    })
 }
 
 #[cfg(test)]

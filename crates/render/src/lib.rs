@@ -35,6 +35,7 @@ pub mod map;
 mod map_kernel;
 pub mod plot;
 pub mod preview;
+pub mod products;
 mod zlib_runs;
 
 pub use error::RenderError;
@@ -43,3 +44,4 @@ pub use fisheye::Fisheye;
 pub use header::MapHeader;
 pub use map::{SkyMap, render_sky_map, render_sky_map_with_progress};
 pub use preview::{Preview, encode_png, preview_attributes};
+pub use products::{EXR_FILE, PREVIEW_FILES, encode_products, encode_products_with};
