@@ -202,7 +202,7 @@ fn stokes(asv: DVec4, g: f64) -> DVec4 {
 }
 
 /// Bands per block of the spectral kernel (the g values of a block stay on the stack).
-const BAND_BLOCK: usize = 16;
+const BAND_BLOCK: usize = 32;
 
 /// One chunk of the spectral kernel: the first `n` directions of `views` are real, `basis` and
 /// `so` hold exactly their outputs.
