@@ -47,7 +47,7 @@ const N: usize = 3;
 /// the ulp-level differences of `R_i` by up to cond^2 when the residual is large). The bench's
 /// and the paper's well-spread units give cond 1.5-12 for d <= 0.9.
 const REDO_COND: f64 = 16.0;
-const _: () = assert!(REDO_COND < QR_COND);
+const _: () = assert!(REDO_COND < QR_COND && REDO_COND < COND_LIMIT);
 
 /// Smallest `|R_i (1 + d cos(2phi - 2a_i2))|` (the residual's denominator over `2 ln 10`; equal to
 /// `1 + d cos(2phi - 2a_i1) >= 1 - d` at an exact solution) the fast path keeps.
@@ -169,16 +169,17 @@ struct LaneOut {
     d: [f64; LANES],
     residual: [f64; LANES],
     condition: [f64; LANES],
-    flags: [u8; LANES],
-    /// The lane is redone by the scalar code.
-    redo: [bool; LANES],
+    /// [`SolveFlags`] bits (64-bit lanes: the same width as the f64 lanes, no packing).
+    flags: [u64; LANES],
+    /// Non-zero: the lane is redone by the scalar code.
+    redo: [u64; LANES],
 }
 
 /// Writes the lanes of a chunk (the first `oc.len()`), redoing the flagged ones by `scalar`.
 #[inline(always)]
 fn store(l: &LaneOut, v: &[f64; N * LANES], oc: &mut [Solution], scalar: &dyn Fn(&[f64]) -> Solution) {
     for (k, o) in oc.iter_mut().enumerate() {
-        *o = if l.redo[k] {
+        *o = if l.redo[k] != 0 {
             scalar(&v[N * k..N * k + N])
         } else {
             Solution {
@@ -186,7 +187,7 @@ fn store(l: &LaneOut, v: &[f64; N * LANES], oc: &mut [Solution], scalar: &dyn Fn
                 d: l.d[k],
                 residual: l.residual[k],
                 condition: l.condition[k],
-                flags: SolveFlags(l.flags[k]),
+                flags: SolveFlags(l.flags[k] as u8),
             }
         };
     }
@@ -230,9 +231,10 @@ fn kernel3(t: &[Trig; N], v: &[f64; N * LANES], out: &mut LaneOut) {
         let residual = (acc / N as f64).sqrt();
         let phi = fold_phi(0.5 * skypol_vmath::atan2(r2, r1));
         // SolveFlags::of, branch-free.
-        let flags = ((condition > COND_LIMIT) as u8 * SolveFlags::ILL_CONDITIONED.0)
-            | ((d < MIN_DEGREE) as u8 * SolveFlags::LOW_DEGREE.0)
-            | ((d > 1.0) as u8 * SolveFlags::DEGREE_ABOVE_ONE.0);
+        // (ILL_CONDITIONED, SINGULAR, RESIDUAL_OVERFLOW and NONFINITE_INPUT never hold for a
+        // decided lane: cond <= REDO_COND < COND_LIMIT, r and the residual finite.)
+        let flags = ((d < MIN_DEGREE) as u64 * SolveFlags::LOW_DEGREE.0 as u64)
+            | ((d > 1.0) as u64 * SolveFlags::DEGREE_ABOVE_ONE.0 as u64);
         let decided = finite_in
             & (condition <= REDO_COND)
             & r1.is_finite()
@@ -247,7 +249,7 @@ fn kernel3(t: &[Trig; N], v: &[f64; N * LANES], out: &mut LaneOut) {
         out.residual[l] = residual;
         out.condition[l] = condition;
         out.flags[l] = flags;
-        out.redo[l] = !decided;
+        out.redo[l] = (!decided) as u64;
     }
 }
 

@@ -220,11 +220,11 @@ fn ordinary_samples_stay_on_the_fast_path() {
             }
         }
         kernel3(t, &v, &mut lanes);
-        assert!(lanes.redo.iter().all(|r| !r), "{v:?}: {:?}", lanes.redo);
+        assert!(lanes.redo.iter().all(|&r| r == 0), "{v:?}: {:?}", lanes.redo);
     }
     // And a NaN lane is always redone (by the scalar code, which flags it).
     let mut v = [0.1; 3 * LANES];
     v[4] = f64::NAN;
     kernel3(t, &v, &mut lanes);
-    assert_eq!(lanes.redo, [false, true, false, false, false, false, false, false]);
+    assert_eq!(lanes.redo, [0, 1, 0, 0, 0, 0, 0, 0]);
 }
