@@ -18,24 +18,35 @@ pub(crate) const LANES: usize = 8;
 /// 2^52: at and above this magnitude every f64 is an integer.
 const TWO_POW_52: f64 = 4_503_599_627_370_496.0;
 
-/// [`super::floor_exact`] without branches (the same value for every input, -0.0 and NaN
-/// included).
+/// 2^63: the magnitude from which `f64 as i64` saturates.
+const TWO_POW_63: f64 = 9_223_372_036_854_775_808.0;
+
+/// The floor of every lane as a float and as an integer: `(floor_exact(x), floor_exact(x) as
+/// i64)` with Rust's saturating `as` (NaN -> 0), up to the sign of a zero floor (which the noise
+/// never sees: `x - floor` and the lattice index are the same for +0 and -0).
+///
+/// Written with selects around an unchecked truncation so that LLVM vectorises it (a saturating
+/// `as`, or an if/else chain, is scalarised per lane).
 #[inline(always)]
-fn floor_lanes(x: &[f64; LANES]) -> [f64; LANES] {
-    let mut out = [0.0; LANES];
+fn floor_lanes(x: &[f64; LANES]) -> ([f64; LANES], [i64; LANES]) {
+    let mut fl = [0.0; LANES];
+    let mut il = [0i64; LANES];
     for l in 0..LANES {
-        let t = x[l] as i64 as f64;
-        let small = if t == x[l] {
-            x[l]
-        } else if t > x[l] {
-            t - 1.0
-        } else {
-            t
-        };
+        let xl = x[l];
+        let in_range = xl.abs() < TWO_POW_63;
+        let safe = if in_range { xl } else { 0.0 };
+        // SAFETY: |safe| < 2^63 and finite: the truncation is representable.
+        let t: i64 = unsafe { safe.to_int_unchecked() };
+        // Truncation rounds toward zero; step down for negative non-integers. For |x| >= 2^52
+        // x is an integer and `t as f64 == x` exactly.
+        let i = t - i64::from((t as f64) > safe);
+        let sat = if xl > 0.0 { i64::MAX } else { i64::MIN };
+        let sat = if xl.is_nan() { 0 } else { sat };
+        il[l] = if in_range { i } else { sat };
         // |x| >= 2^52, infinities and NaN are their own floor.
-        out[l] = if x[l].abs() < TWO_POW_52 { small } else { x[l] };
+        fl[l] = if xl.abs() < TWO_POW_52 { i as f64 } else { xl };
     }
-    out
+    (fl, il)
 }
 
 /// The lattice values (as [`super::lattice`]) at `(ix + dx, iy + dy)`.
@@ -68,14 +79,10 @@ fn fbm_lanes(keys: &[u64; OCTAVES as usize], x: &[f64; LANES], y: &[f64; LANES])
             xs[l] = x[l] * freq + off;
             ys[l] = y[l] * freq + off;
         }
-        let (fx, fy) = (floor_lanes(&xs), floor_lanes(&ys));
-        let mut ix = [0i64; LANES];
-        let mut iy = [0i64; LANES];
+        let ((fx, ix), (fy, iy)) = (floor_lanes(&xs), floor_lanes(&ys));
         let mut u = [0.0; LANES];
         let mut v = [0.0; LANES];
         for l in 0..LANES {
-            ix[l] = fx[l] as i64;
-            iy[l] = fy[l] as i64;
             u[l] = fade(xs[l] - fx[l]);
             v[l] = fade(ys[l] - fy[l]);
         }
@@ -243,24 +250,30 @@ mod tests {
             -0.5,
             1.0,
             -1.0,
+            -2.75,
             2.5e15,
-            -2.5e15,
+            -2.5e15 - 0.5,
             4.5e15,
+            -4.5e15,
+            1e19,
+            -1e19,
             f64::INFINITY,
             f64::NEG_INFINITY,
             1e-310,
             -1e-310,
+            f64::NAN,
         ];
         for chunk in xs.chunks(LANES) {
             let mut x = [0.0; LANES];
             x[..chunk.len()].copy_from_slice(chunk);
-            let f = floor_lanes(&x);
+            let (f, i) = floor_lanes(&x);
             for l in 0..chunk.len() {
-                assert_eq!(f[l].to_bits(), floor_exact(x[l]).to_bits(), "{}", x[l]);
+                let want = floor_exact(x[l]);
+                // Equal as values (a zero floor may come out as +0 for -0.0), NaN for NaN.
+                assert!(f[l] == want || (f[l].is_nan() && want.is_nan()), "{}: {} vs {want}", x[l], f[l]);
+                assert_eq!(i[l], want as i64, "{}", x[l]);
             }
         }
-        let f = floor_lanes(&[f64::NAN; LANES]);
-        assert!(f.iter().all(|v| v.is_nan()));
     }
 
     #[test]
