@@ -64,14 +64,20 @@ fn to_u8(x: f32) -> u8 {
 pub fn viridis(t: f64) -> [u8; 3] {
     let t = if t.is_nan() { 0.0 } else { t.clamp(0.0, 1.0) };
     let k = t * 255.0;
-    let mut j = 0;
-    while j + 2 < VIRIDIS_POINTS.len() && k > VIRIDIS_POINTS[j + 1].0 as f64 {
-        j += 1;
-    }
+    // The segment: the number of inner control points (at 16 p, p = 1..=15) strictly below k.
+    // q = k / 16 is exact; p < q for p <= ceil(q) - 1.
+    let q = k / 16.0;
+    let whole = q as usize; // floor (q >= 0)
+    let below = if (whole as f64) < q { whole } else { whole.saturating_sub(1) };
+    let j = below.min(VIRIDIS_POINTS.len() - 2);
     let (k0, c0) = VIRIDIS_POINTS[j];
     let (k1, c1) = VIRIDIS_POINTS[j + 1];
     let f = ((k - k0 as f64) / (k1 as f64 - k0 as f64)).clamp(0.0, 1.0) as f32;
-    [0, 1, 2].map(|c| to_u8(c0[c] + (c1[c] - c0[c]) * f))
+    [
+        to_u8(c0[0] + (c1[0] - c0[0]) * f),
+        to_u8(c0[1] + (c1[1] - c0[1]) * f),
+        to_u8(c0[2] + (c1[2] - c0[2]) * f),
+    ]
 }
 
 /// Cyclic colour for `t` (period 1; any real `t`), as 8-bit sRGB.
@@ -113,6 +119,34 @@ mod tests {
         let c = viridis(200.0 / 255.0);
         for (a, b) in c.iter().zip([0.440137f32, 0.811138, 0.340967]) {
             assert!((*a as f32 / 255.0 - b).abs() < 2.0 / 255.0, "{c:?}");
+        }
+    }
+
+    /// The segment search of the first implementation (a linear scan), kept as the reference.
+    fn viridis_scan(t: f64) -> [u8; 3] {
+        let t = if t.is_nan() { 0.0 } else { t.clamp(0.0, 1.0) };
+        let k = t * 255.0;
+        let mut j = 0;
+        while j + 2 < VIRIDIS_POINTS.len() && k > VIRIDIS_POINTS[j + 1].0 as f64 {
+            j += 1;
+        }
+        let (k0, c0) = VIRIDIS_POINTS[j];
+        let (k1, c1) = VIRIDIS_POINTS[j + 1];
+        let f = ((k - k0 as f64) / (k1 as f64 - k0 as f64)).clamp(0.0, 1.0) as f32;
+        [0, 1, 2].map(|c| to_u8(c0[c] + (c1[c] - c0[c]) * f))
+    }
+
+    #[test]
+    fn viridis_equals_the_linear_scan() {
+        let mut ts: Vec<f64> = (0..=100_000).map(|i| i as f64 / 100_000.0).collect();
+        for p in 0..=17u32 {
+            // The control points and their neighbours, where the segment changes.
+            let t = (16 * p).min(255) as f64 / 255.0;
+            ts.extend([t, f64::from_bits(t.to_bits() + 1), f64::from_bits(t.to_bits().saturating_sub(1))]);
+        }
+        ts.extend([-1.0, -0.0, 1.5, f64::NAN, f64::INFINITY, f64::NEG_INFINITY, 1e-300]);
+        for t in ts {
+            assert_eq!(viridis(t), viridis_scan(t), "t = {t:e}");
         }
     }
 

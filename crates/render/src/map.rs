@@ -51,12 +51,13 @@ impl SkyMap {
 
     /// The largest S0 over the sky (0 if the sky is dark or the map is empty).
     pub fn max_s0(&self) -> f32 {
-        self.s0.iter().copied().filter(|x| x.is_finite()).fold(0.0, f32::max)
+        // max of finite values is exact in any order: a parallel reduction.
+        self.s0.par_iter().copied().filter(|x| x.is_finite()).reduce(|| 0.0, f32::max)
     }
 
     /// The smallest positive S0 over the sky (`f32::INFINITY` if no pixel is lit).
     pub fn min_positive_s0(&self) -> f32 {
-        self.s0.iter().copied().filter(|x| x.is_finite() && *x > 0.0).fold(f32::INFINITY, f32::min)
+        self.s0.par_iter().copied().filter(|x| x.is_finite() && *x > 0.0).reduce(|| f32::INFINITY, f32::min)
     }
 }
 
