@@ -10,7 +10,7 @@ use rayon::prelude::*;
 use skypol_calib::synth::{ideal_data, table2_truth, turntable_rad};
 use skypol_calib::{CalibConfig, CalibData, calibrate, paper_nominal_rad};
 use skypol_polar::{DVec3, LightField, SpectralBands, StokesBatch};
-use skypol_render::{MapHeader, Preview, encode_exr, encode_png, render_sky_map};
+use skypol_render::{MapHeader, Preview, encode_exr, encode_png, encode_products, render_sky_map};
 use skypol_sim::Scenario;
 use skypol_sim::run::{Prepared, prepare};
 use skypol_sim::seed::splitmix64;
@@ -370,52 +370,62 @@ pub fn render(plan: &Plan, out: &mut dyn FnMut(Figure)) -> anyhow::Result<()> {
     )?;
     let header = MapHeader { model: "rayleigh (bench)".into(), ..MapHeader::default() };
     let mut stages: [Measured; 4] = Default::default();
+    let mut record = |k: usize, (t, u): (f64, f64), rep: usize| {
+        // Repetition 0 warms up (page faults of the first allocation, the thread pool).
+        if rep > 0 {
+            let st = &mut stages[k];
+            st.values.push(t);
+            st.cpu_util.push(u);
+            st.work_per_rep = 1.0;
+            st.total_work = (plan.reps + 1) as f64;
+        }
+    };
     for rep in 0..=plan.reps {
-        let mut map = None;
-        let mut exr_bytes = 0;
-        let mut png_bytes = 0;
         let mut err = None;
-        let (total_s, total_u) = timed(|| {
-            let m = timed(|| {
+        // The stages one by one, for the breakdown.
+        let mut map = None;
+        record(
+            0,
+            timed(|| {
                 map = Some(render_sky_map(p.light.as_ref(), p.t0_unix_s, size));
                 0.0
-            });
-            let Some(map) = map.as_ref() else { return 0.0 };
-            let e = timed(|| {
-                match encode_exr(map, &header) {
-                    Ok(b) => exr_bytes = b.len(),
-                    Err(e) => err = Some(e),
-                }
-                0.0
-            });
-            let g = timed(|| {
-                for pv in [Preview::Radiance, Preview::Dop, Preview::Aop] {
-                    match encode_png(map, pv) {
-                        Ok(b) => png_bytes += b.len(),
-                        Err(e) => err = Some(e),
+            }),
+            rep,
+        );
+        let Some(map) = map else { anyhow::bail!("render bench: no map") };
+        record(
+            1,
+            timed(|| encode_exr(&map, &header).map_err(|e| err = Some(e)).map_or(0, |b| b.len()) as f64),
+            rep,
+        );
+        record(
+            2,
+            timed(|| {
+                [Preview::Radiance, Preview::Dop, Preview::Aop]
+                    .into_iter()
+                    .map(|pv| encode_png(&map, pv).map_err(|e| err = Some(e)).map_or(0, |b| b.len()))
+                    .sum::<usize>() as f64
+            }),
+            rep,
+        );
+        drop(map);
+        // What `skypol render` does: the map, then the four files encoded concurrently.
+        record(
+            3,
+            timed(|| {
+                let map = render_sky_map(p.light.as_ref(), p.t0_unix_s, size);
+                match encode_products(&map, &header) {
+                    Ok(files) => files.iter().map(|f| f.1.len()).sum::<usize>() as f64,
+                    Err(e) => {
+                        err = Some(e);
+                        0.0
                     }
                 }
-                0.0
-            });
-            if rep > 0 {
-                // Repetition 0 warms up (page faults of the first allocation, the thread pool).
-                for (st, (t, u)) in stages.iter_mut().zip([m, e, g]) {
-                    st.values.push(t);
-                    st.cpu_util.push(u);
-                    st.work_per_rep = 1.0;
-                    st.total_work = (plan.reps + 1) as f64;
-                }
-            }
-            (exr_bytes + png_bytes) as f64
-        });
+            }),
+            rep,
+        );
         if let Some(e) = err {
             return Err(e).context("render bench");
-        }
-        if rep > 0 {
-            stages[3].values.push(total_s);
-            stages[3].cpu_util.push(total_u);
-            stages[3].work_per_rep = 1.0;
-            stages[3].total_work = (plan.reps + 1) as f64;
         }
     }
     let [map_s, exr_s, png_s, total_s] = stages;
@@ -424,8 +434,13 @@ pub fn render(plan: &Plan, out: &mut dyn FnMut(Figure)) -> anyhow::Result<()> {
     for (name, what, measured, target) in [
         ("render.map", format!("render_sky_map {px}, default sky (Rayleigh, {bands} bands)"), map_s, None),
         ("render.exr", format!("encode_exr {px}, 5 f32 channels"), exr_s, None),
-        ("render.png", format!("encode_png {px} x 3 (radiance, DoP, AoP), sequential"), png_s, None),
-        ("render.total", format!("map + EXR + 3 PNG, {px}"), total_s, (!plan.quick).then_some(1.0)),
+        ("render.png", format!("encode_png {px} x 3 (radiance, DoP, AoP), one after another"), png_s, None),
+        (
+            "render.total",
+            format!("map, then EXR + 3 PNG encoded concurrently (as skypol render), {px}"),
+            total_s,
+            (!plan.quick).then_some(1.0),
+        ),
     ] {
         if plan.wants(name) {
             out(Figure { name: name.into(), what, unit: "s", sense: Sense::Time, measured, target });
