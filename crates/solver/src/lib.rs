@@ -23,8 +23,14 @@
 //!   the system solved and [`SolveFlags`]; an ill-conditioned or singular system is flagged (its
 //!   angle NaN when singular), never presented as good. Structural problems (fewer than 2 units,
 //!   mismatched lengths, NaN voltages, all-parallel units) are [`SolveError`]s.
-//! * [`LsSolver::solve_batch`] solves many samples with no allocation per solve (bench:
-//!   `cargo bench -p skypol-solver --bench solver`).
+//! * [`LsSolver::solve_batch`] solves many samples with no allocation per solve; for three units
+//!   it runs a vectorised kernel (8 samples per chunk, baseline / AVX2 / AVX-512 chosen at run
+//!   time, `skypol_vmath` exp and atan2) that agrees with [`LsSolver::solve`] to ~1e-14 with
+//!   identical flags; the rare samples it cannot decide exactly (non-finite, cond > 16, at a flag
+//!   threshold) are redone by the scalar code (bench: `cargo bench -p skypol-solver --bench solver`,
+//!   `skypol bench --figure solver.ls`).
+//! * [`solve_wls`] and [`solve_ls`] allocate nothing for up to 8 units (the validated unit
+//!   tables are cached per thread; the pair methods still build small `Vec`s).
 #![deny(missing_docs)]
 #![cfg_attr(not(test), deny(clippy::unwrap_used, clippy::expect_used))]
 

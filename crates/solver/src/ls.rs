@@ -217,7 +217,31 @@ pub(crate) fn ratio(v: f64) -> f64 {
 /// Least-squares solution over all units (paper eq. 4-10). `voltages_v` are bias-corrected
 /// (`V_meas - b`), one per unit; `units` are the installation angles the solver assumes.
 pub fn solve_ls(voltages_v: &[f64], units: &[PolOpUnit]) -> Result<Solution, SolveError> {
-    LsSolver::new(units)?.solve(voltages_v)
+    // As `LsSolver::new(units)?.solve(voltages_v)`, without allocating (see `with_trig_table`).
+    with_trig_table(units, |trig| {
+        validate_voltages(voltages_v, trig.len())?;
+        Ok(ls_unchecked(trig, voltages_v))
+    })?
+}
+
+/// LS of one sample whose length has been checked; non-finite voltages give a
+/// [`SolveFlags::NONFINITE_INPUT`] solution. Ratios on the stack up to [`STACK_UNITS`] units.
+#[inline(always)]
+fn ls_unchecked(trig: &[Trig], v: &[f64]) -> Solution {
+    let n = trig.len();
+    if let Ok(t) = <&[Trig; 3]>::try_from(trig) {
+        let q = [ratio(v[0]), ratio(v[1]), ratio(v[2])];
+        return finish(ls_core(t, &q, None), v);
+    }
+    if n <= STACK_UNITS {
+        let mut q = [0.0; STACK_UNITS];
+        for (qi, &vi) in q.iter_mut().zip(v) {
+            *qi = ratio(vi);
+        }
+        return finish(ls_core(trig, &q[..n], None), v);
+    }
+    let q: Vec<f64> = v.iter().map(|&x| ratio(x)).collect();
+    finish(ls_core(trig, &q, None), v)
 }
 
 /// Weighted least squares with per-unit voltage noise `sigmas_v` (volts; `None` = equal noise on
@@ -319,24 +343,7 @@ impl LsSolver {
     /// [`SolveFlags::NONFINITE_INPUT`] solution.
     #[inline(always)]
     fn solve_unchecked(&self, v: &[f64]) -> Solution {
-        let n = self.trig.len();
-        if n == 3 {
-            let t: &[Trig; 3] = match self.trig.as_slice().try_into() {
-                Ok(t) => t,
-                Err(_) => unreachable!("n == 3"),
-            };
-            let q = [ratio(v[0]), ratio(v[1]), ratio(v[2])];
-            return finish(ls_core(t, &q, None), v);
-        }
-        if n <= STACK_UNITS {
-            let mut q = [0.0; STACK_UNITS];
-            for (qi, &vi) in q.iter_mut().zip(v) {
-                *qi = ratio(vi);
-            }
-            return finish(ls_core(&self.trig, &q[..n], None), v);
-        }
-        let q: Vec<f64> = v.iter().map(|&x| ratio(x)).collect();
-        finish(ls_core(&self.trig, &q, None), v)
+        ls_unchecked(&self.trig, v)
     }
 
     /// [`Self::solve_unchecked`], not inlined (the lanes the batch kernel leaves to the scalar code).

@@ -408,7 +408,7 @@ fn overflowing_residual_is_flagged() {
 
 #[test]
 fn wls_geometry_cache_and_stack_buffers_change_nothing() {
-    // solve_wls (cached per-thread geometry, stack buffers) equals LsSolver::solve_wls (tables
+    // solve_ls and solve_wls (cached per-thread geometry, stack buffers) equal LsSolver::solve / solve_wls (tables
     // computed once) bit for bit, across switches between unit lists, for N = 3, 8 (stack) and
     // 12 (heap), and errors are still reported for a bad list after a good one was cached.
     let bits =
@@ -422,6 +422,8 @@ fn wls_geometry_cache_and_stack_buffers_change_nothing() {
             for (j, x) in v.iter_mut().enumerate() {
                 *x += 2e-3 * ((k * 7 + j + i) as f64).sin();
             }
+            let (a, b) = (solve_ls(&v, units).unwrap(), solver.solve(&v).unwrap());
+            assert_eq!((bits(&a), a.flags), (bits(&b), b.flags), "LS set {i} sample {k}");
             for sigmas in [None, Some(sig.as_slice())] {
                 let a = solve_wls(&v, units, sigmas).unwrap();
                 let b = solver.solve_wls(&v, sigmas).unwrap();
