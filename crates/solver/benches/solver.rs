@@ -1,10 +1,11 @@
 //! Throughput of the least-squares solver: LS solves per second on 1e7 samples of three units,
-//! split over all threads with rayon (`cargo bench -p skypol-solver --bench solver`).
+//! split over all threads with rayon, and single-threaded WLS solves per second
+//! (`cargo bench -p skypol-solver --bench solver`).
 //! The project's target is >= 50 M solves/s on the 2-core CI machine.
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use rayon::prelude::*;
-use skypol_solver::{LsSolver, Solution, SolveFlags, model_voltages, paper_units};
+use skypol_solver::{LsSolver, Solution, SolveFlags, model_voltages, paper_units, solve_wls};
 use std::hint::black_box;
 
 const SAMPLES: usize = 10_000_000;
@@ -39,6 +40,16 @@ fn bench_ls(c: &mut Criterion) {
         b.iter(|| {
             solver.solve_batch(black_box(&volts[..3_000_000]), &mut out[..1_000_000]).expect("lengths match");
             black_box(&out);
+        })
+    });
+    group.throughput(Throughput::Elements(100_000));
+    group.bench_function("solve_wls_1e5_single_thread", |b| {
+        b.iter(|| {
+            let mut acc = 0.0;
+            for v in volts[..300_000].chunks_exact(3) {
+                acc += solve_wls(black_box(v), &units, None).map_or(0.0, |s| s.phi_rad);
+            }
+            black_box(acc)
         })
     });
     group.finish();
