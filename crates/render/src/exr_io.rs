@@ -144,6 +144,22 @@ mod tests {
         }
     }
 
+    /// The `exr` crate kept custom attributes in a HashMap (a different order on every run); the
+    /// writer sorts them: the same map and header give the same bytes.
+    #[test]
+    fn same_input_same_bytes() {
+        let map = sample_map(29);
+        let header = MapHeader {
+            model: "m".into(),
+            extra: (0..12).map(|k| (format!("skypol_extra_{k}"), format!("{k}"))).collect(),
+            ..Default::default()
+        };
+        let a = encode_exr(&map, &header).unwrap();
+        for _ in 0..3 {
+            assert_eq!(encode_exr(&map.clone(), &header.clone()).unwrap(), a);
+        }
+    }
+
     #[test]
     fn channel_names_are_exact() {
         let bytes = encode_exr(&sample_map(8), &MapHeader::default()).unwrap();
