@@ -225,7 +225,9 @@ impl<F: LightField> CloudLayer<F> {
             return None;
         }
         let h = self.params.base_height_m;
-        let sin = dir.x.hypot(dir.y);
+        // sin(zenith) of a unit vector: no overflow or harmful underflow, so the plain root
+        // (within 1 ulp of `hypot`, at a third of its cost) is enough.
+        let sin = (dir.x * dir.x + dir.y * dir.y).sqrt();
         if sin == 0.0 {
             return Some(((0.0, 0.0), 1.0));
         }

@@ -121,7 +121,16 @@ pub(crate) struct NoiseField {
     keys: [u64; OCTAVES as usize],
     /// Ascending quantiles q_k = F^{-1}(k / N_QUANTILES), k = 0..=N_QUANTILES.
     quantiles: Vec<f64>,
+    /// Search accelerator of [`Self::cdf`]: `start[j]` = the number of quantiles `<=` the bucket
+    /// boundary `q_0 + j (q_N - q_0) / N_BUCKETS`, a lower bound of the answer for any value at
+    /// or above that boundary.
+    start: Vec<u32>,
+    /// `N_BUCKETS / (q_N - q_0)` (0 if the quantiles are all equal).
+    inv_bucket: f64,
 }
+
+/// Buckets of the search accelerator.
+const N_BUCKETS: usize = 4096;
 
 impl NoiseField {
     /// The field of `seed` and its distribution (65 536 samples; a few ms).
@@ -136,10 +145,18 @@ impl NoiseField {
         }
         samples.sort_by(f64::total_cmp);
         let last = samples.len() - 1;
-        let quantiles = (0..=N_QUANTILES)
+        let quantiles: Vec<f64> = (0..=N_QUANTILES)
             .map(|k| samples[(k as f64 / N_QUANTILES as f64 * last as f64).round() as usize])
             .collect();
-        Self { keys, quantiles }
+        let (lo, hi) = (quantiles[0], quantiles[N_QUANTILES]);
+        let inv_bucket = if hi > lo { N_BUCKETS as f64 / (hi - lo) } else { 0.0 };
+        let start = (0..=N_BUCKETS)
+            .map(|j| {
+                let boundary = lo + j as f64 / inv_bucket.max(f64::MIN_POSITIVE);
+                quantiles.partition_point(|&x| x <= boundary) as u32
+            })
+            .collect();
+        Self { keys, quantiles, start, inv_bucket }
     }
 
     /// The field at (x, y), lattice units, in [0, 1].
@@ -165,8 +182,13 @@ impl NoiseField {
         if value >= q[N_QUANTILES] {
             return 1.0;
         }
-        // First index with q[k] > value (k >= 1).
-        let k = q.partition_point(|&x| x <= value);
+        // First index with q[k] > value (k >= 1): from the bucket below the value's (a lower
+        // bound whatever the rounding of the bucket index), scan up. Same k as a binary search.
+        let j = ((value - q[0]) * self.inv_bucket) as usize;
+        let mut k = self.start[j.saturating_sub(1).min(N_BUCKETS)] as usize;
+        while q[k] <= value {
+            k += 1;
+        }
         let (lo, hi) = (q[k - 1], q[k]);
         let s = if hi > lo { (value - lo) / (hi - lo) } else { 0.0 };
         ((k - 1) as f64 + s) / N_QUANTILES as f64
@@ -312,5 +334,33 @@ mod tests {
         }
         assert_eq!(f.cdf(-1.0), 0.0);
         assert_eq!(f.cdf(2.0), 1.0);
+    }
+
+    /// The bucketed search finds the same interval as a binary search, bit for bit, at the
+    /// quantiles themselves, next to them, and in between.
+    #[test]
+    fn bucketed_cdf_equals_the_binary_search() {
+        let f = NoiseField::new(11);
+        let q = &f.quantiles;
+        let reference = |value: f64| {
+            if value <= q[0] {
+                return 0.0;
+            }
+            if value >= q[N_QUANTILES] {
+                return 1.0;
+            }
+            let k = q.partition_point(|&x| x <= value);
+            let (lo, hi) = (q[k - 1], q[k]);
+            let s = if hi > lo { (value - lo) / (hi - lo) } else { 0.0 };
+            ((k - 1) as f64 + s) / N_QUANTILES as f64
+        };
+        let mut values: Vec<f64> = Vec::new();
+        for &x in q {
+            values.extend([x, f64::from_bits(x.to_bits() + 1), f64::from_bits(x.to_bits() - 1)]);
+        }
+        values.extend((0..100_000).map(|k| -0.01 + 1.02 * k as f64 / 100_000.0));
+        for v in values {
+            assert_eq!(f.cdf(v).to_bits(), reference(v).to_bits(), "value {v}");
+        }
     }
 }
