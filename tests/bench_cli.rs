@@ -9,9 +9,10 @@ fn skypol() -> Command {
 }
 
 /// Every figure of a default (non --scaling) run, with its unit.
-const FIGURES: [(&str, &str); 14] = [
+const FIGURES: [(&str, &str); 15] = [
     ("sky.rayleigh_1band", "evals/s"),
     ("sky.rayleigh_55band", "evals/s"),
+    ("sky.rayleigh_55band_weighted", "evals/s"),
     ("sky.berry_1band", "evals/s"),
     ("sky.clouds_1band", "evals/s"),
     ("sensor.q64", "x realtime"),

@@ -9,7 +9,7 @@ use anyhow::Context;
 use rayon::prelude::*;
 use skypol_calib::synth::{ideal_data, table2_truth, turntable_rad};
 use skypol_calib::{CalibConfig, CalibData, calibrate, paper_nominal_rad};
-use skypol_polar::{DVec3, LightField, SpectralBands, StokesBatch};
+use skypol_polar::{DVec3, LightField, SpectralBands, StokesBatch, WeightedBatch};
 use skypol_render::{MapHeader, Preview, encode_exr, encode_png, encode_products, render_sky_map};
 use skypol_sim::Scenario;
 use skypol_sim::run::{Prepared, prepare};
@@ -22,8 +22,23 @@ use skypol_solver::{LsSolver, Solution, SolveFlags, model_voltages, paper_units,
 
 use super::{Figure, Measured, Plan, Sense, timed};
 
-/// Directions per `eval_batch` call.
+/// Directions per `eval_batch` call at one band (the pool is cut into batches of this size).
 pub const SKY_BATCH: usize = 4096;
+/// Spectral output per `eval_batch` call the batch size is chosen for: ~1 MB, half the 2 MB L2 of
+/// this machine's cores, as a caller that consumes the output batch by batch keeps it (a 4096 x
+/// 55-band batch is 7.2 MB and measures the memory bus, not the model).
+const SKY_BATCH_OUTPUT_BYTES: usize = 1 << 20;
+
+/// Directions per call for `n_bands` bands: [`SKY_BATCH`], halved until the spectral output
+/// (32 bytes per band and direction) fits [`SKY_BATCH_OUTPUT_BYTES`], at least 256 (the
+/// sensor's batch at Q = 256).
+pub fn sky_batch(n_bands: usize) -> usize {
+    let mut b = SKY_BATCH;
+    while b > 256 && b * n_bands * 32 > SKY_BATCH_OUTPUT_BYTES {
+        b /= 2;
+    }
+    b
+}
 /// Batches in the pool of directions (cycled through; 8 MB of directions).
 const SKY_POOL_BATCHES: usize = 64;
 /// Samples in the solver's input pool.
@@ -96,13 +111,19 @@ fn clouds(inner: RayleighSky) -> anyhow::Result<CloudLayer<RayleighSky>> {
 type SkyCase = (&'static str, &'static str, fn() -> anyhow::Result<Box<dyn LightField>>, Option<f64>);
 
 /// The sky figures of a default run, then those added by `--scaling`.
-const SKY_CASES: [SkyCase; 7] = [
+const SKY_CASES: [SkyCase; 8] = [
     ("sky.rayleigh_1band", "Rayleigh sky, 1 band", || Ok(Box::new(rayleigh(1)?)), Some(300e6)),
     (
         "sky.rayleigh_55band",
-        "Rayleigh sky, 55 bands (per direction)",
+        "Rayleigh sky, 55 bands (per direction; spectral output, batches of 512)",
         || Ok(Box::new(rayleigh(55)?)),
         Some(10e6),
+    ),
+    (
+        "sky.rayleigh_55band_weighted",
+        "Rayleigh sky, 55 bands integrated over the bands (eval_batch_weighted, as the sensor)",
+        || Ok(Box::new(rayleigh(55)?)),
+        None,
     ),
     ("sky.berry_1band", "Berry sky (Pan 2023 neutral points), 1 band", || Ok(Box::new(berry(1)?)), None),
     (
@@ -122,7 +143,7 @@ const SKY_CASES: [SkyCase; 7] = [
 ];
 
 /// Number of [`SKY_CASES`] of a default run.
-const SKY_DEFAULT_CASES: usize = 4;
+const SKY_DEFAULT_CASES: usize = 5;
 
 thread_local! {
     /// Each worker's output buffer, kept across calls: the figure is the steady state of a
@@ -131,17 +152,47 @@ thread_local! {
     static SKY_OUT: std::cell::RefCell<StokesBatch> = std::cell::RefCell::new(StokesBatch::default());
 }
 
-/// Directions per second of `field` through `eval_batch` over rayon.
+/// Directions per second of `field` through `eval_batch` over rayon, in batches of
+/// [`sky_batch`] directions.
 pub fn sky_rate(plan: &Plan, field: &dyn LightField, pool: &[DVec3]) -> Measured {
+    let batch = sky_batch(field.bands().len());
+    let pool_batches = pool.len() / batch;
+    plan.rate(4, u64::MAX, |n_batches| {
+        (0..n_batches as usize)
+            .into_par_iter()
+            .map(|b| {
+                let start = (b % pool_batches) * batch;
+                SKY_OUT.with_borrow_mut(|out| {
+                    field.eval_batch(0.0, &pool[start..start + batch], out);
+                    out.s.first().map_or(0.0, |s| s.x)
+                })
+            })
+            .sum::<f64>()
+    })
+    .scaled(batch as f64)
+}
+
+thread_local! {
+    /// Each worker's weighted output buffer, kept across calls (as the sensor keeps its own).
+    static SKY_WEIGHTED_OUT: std::cell::RefCell<WeightedBatch> = std::cell::RefCell::new(WeightedBatch::default());
+}
+
+/// Directions per second of `field` through `eval_batch_weighted` (all bands computed and
+/// integrated with two weight sets, as the sensor and the renderer call it), batches of
+/// [`SKY_BATCH`] directions.
+pub fn sky_weighted_rate(plan: &Plan, field: &dyn LightField, pool: &[DVec3]) -> Measured {
+    let nb = field.bands().len();
+    let w_s0: Vec<f64> = (0..nb).map(|b| 1.0 + 0.01 * b as f64).collect();
+    let w_pol: Vec<f64> = (0..nb).map(|b| 0.5 - 0.001 * b as f64).collect();
     let pool_batches = pool.len() / SKY_BATCH;
     plan.rate(4, u64::MAX, |n_batches| {
         (0..n_batches as usize)
             .into_par_iter()
             .map(|b| {
                 let start = (b % pool_batches) * SKY_BATCH;
-                SKY_OUT.with_borrow_mut(|out| {
-                    field.eval_batch(0.0, &pool[start..start + SKY_BATCH], out);
-                    out.s.first().map_or(0.0, |s| s.x)
+                SKY_WEIGHTED_OUT.with_borrow_mut(|out| {
+                    field.eval_batch_weighted(0.0, &pool[start..start + SKY_BATCH], &w_s0, &w_pol, out);
+                    out.s0.first().copied().unwrap_or(0.0)
                 })
             })
             .sum::<f64>()
@@ -160,7 +211,11 @@ pub fn sky(plan: &Plan, scaling: bool, out: &mut dyn FnMut(Figure)) -> anyhow::R
     let pool = hemisphere(SKY_BATCH * SKY_POOL_BATCHES, 1);
     for (name, what, build, target) in cases {
         let field = build()?;
-        let measured = sky_rate(plan, field.as_ref(), &pool);
+        let measured = if name.ends_with("_weighted") {
+            sky_weighted_rate(plan, field.as_ref(), &pool)
+        } else {
+            sky_rate(plan, field.as_ref(), &pool)
+        };
         out(Figure {
             name: (*name).into(),
             what: (*what).into(),
