@@ -175,21 +175,26 @@ struct LaneOut {
     redo: [u64; LANES],
 }
 
-/// Writes the lanes of a chunk (the first `oc.len()`), redoing the flagged ones by `scalar`.
+/// Writes the lanes of a chunk (the first `oc.len()`), then redoes the flagged ones by `scalar`
+/// (straight-line stores first: the common chunk has no lane to redo).
 #[inline(always)]
 fn store(l: &LaneOut, v: &[f64; N * LANES], oc: &mut [Solution], scalar: &dyn Fn(&[f64]) -> Solution) {
     for (k, o) in oc.iter_mut().enumerate() {
-        *o = if l.redo[k] != 0 {
-            scalar(&v[N * k..N * k + N])
-        } else {
-            Solution {
-                phi_rad: l.phi[k],
-                d: l.d[k],
-                residual: l.residual[k],
-                condition: l.condition[k],
-                flags: SolveFlags(l.flags[k] as u8),
-            }
+        *o = Solution {
+            phi_rad: l.phi[k],
+            d: l.d[k],
+            residual: l.residual[k],
+            condition: l.condition[k],
+            flags: SolveFlags(l.flags[k] as u8),
         };
+    }
+    if l.redo.iter().all(|&r| r == 0) {
+        return;
+    }
+    for (k, o) in oc.iter_mut().enumerate() {
+        if l.redo[k] != 0 {
+            *o = scalar(&v[N * k..N * k + N]);
+        }
     }
 }
 
