@@ -51,13 +51,26 @@ impl SkyMap {
 
     /// The largest S0 over the sky (0 if the sky is dark or the map is empty).
     pub fn max_s0(&self) -> f32 {
-        // max of finite values is exact in any order: a parallel reduction.
-        self.s0.par_iter().copied().filter(|x| x.is_finite()).reduce(|| 0.0, f32::max)
+        self.s0_range().0
     }
 
     /// The smallest positive S0 over the sky (`f32::INFINITY` if no pixel is lit).
     pub fn min_positive_s0(&self) -> f32 {
-        self.s0.par_iter().copied().filter(|x| x.is_finite() && *x > 0.0).reduce(|| f32::INFINITY, f32::min)
+        self.s0_range().1
+    }
+
+    /// `(max_s0, min_positive_s0)` in one parallel pass (max and min of finite values are exact in
+    /// any order; NaN and infinities are skipped).
+    pub fn s0_range(&self) -> (f32, f32) {
+        self.s0
+            .par_chunks(1 << 14)
+            .map(|c| {
+                c.iter().fold((0.0f32, f32::INFINITY), |(hi, lo), &x| {
+                    let finite = x.is_finite();
+                    (if finite { hi.max(x) } else { hi }, if finite && x > 0.0 { lo.min(x) } else { lo })
+                })
+            })
+            .reduce(|| (0.0, f32::INFINITY), |a, b| (a.0.max(b.0), a.1.min(b.1)))
     }
 }
 
@@ -239,6 +252,33 @@ mod tests {
             }
             st.basis_x
         }
+    }
+
+    #[test]
+    fn s0_range_skips_nan_infinities_and_dark_pixels() {
+        let mut m = render_sky_map(
+            &FixedEVector { bands: SpectralBands::single(500.0).unwrap(), e: DVec3::X },
+            0.0,
+            300,
+        );
+        assert_eq!(m.s0_range(), (2.0 * 1.0, 2.0 * 1.0), "S0 = 2 w everywhere on the sky");
+        let n = m.s0.len();
+        m.s0[7] = f32::INFINITY;
+        m.s0[n / 2] = 0.0;
+        m.s0[n / 2 + 1] = 1e-30;
+        m.s0[n - 3] = 5.0;
+        m.s0[n / 3] = -4.0;
+        assert_eq!(m.s0_range(), (5.0, 1e-30));
+        assert_eq!((m.max_s0(), m.min_positive_s0()), (5.0, 1e-30));
+        let dark = SkyMap {
+            size_px: 1,
+            s0: vec![f32::NAN],
+            s1: vec![0.0],
+            s2: vec![0.0],
+            dop: vec![0.0],
+            aop: vec![0.0],
+        };
+        assert_eq!(dark.s0_range(), (0.0, f32::INFINITY));
     }
 
     #[test]

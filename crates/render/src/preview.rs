@@ -50,8 +50,8 @@ fn scale_colour(p: Preview, t: f64) -> [u8; 3] {
 
 /// The radiance tone mapping of a map: `(S0_max, decades)`.
 fn tone_of(map: &SkyMap) -> (f64, f64) {
-    let max = map.max_s0() as f64;
-    (max, radiance_decades(map.min_positive_s0() as f64, max))
+    let (max, min) = map.s0_range();
+    (max as f64, radiance_decades(min as f64, max as f64))
 }
 
 /// Scale position of pixel `i` (`None` below the horizon); `tone` from [`tone_of`].
@@ -74,7 +74,8 @@ fn scale_of(p: Preview, map: &SkyMap, i: usize, tone: (f64, f64)) -> Option<f64>
 /// RGBA8 pixels of a preview (row-major, `4 * n * n` bytes).
 pub fn preview_rgba(map: &SkyMap, p: Preview) -> Vec<u8> {
     let n = map.size_px;
-    let tone = tone_of(map);
+    // Only the radiance preview uses the tone mapping (a pass over S0).
+    let tone = if p == Preview::Radiance { tone_of(map) } else { (0.0, 0.0) };
     let fisheye = Fisheye::new(n);
     let (bx, by, bw, bh) = colour_bar_rect(n);
     let mut rgba = vec![0u8; 4 * n * n];
