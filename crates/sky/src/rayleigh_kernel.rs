@@ -24,6 +24,7 @@
 //! without storing the bands).
 
 use glam::{DVec3, DVec4};
+use skypol_vmath::Isa;
 
 use crate::sky_rayleigh::ZENITH_Q;
 
@@ -410,48 +411,6 @@ pub(crate) struct WeightedOut<'a> {
     pub(crate) s2: &'a mut [f64],
 }
 
-/// Which compiled version of the kernels to run.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub(crate) enum Isa {
-    /// The baseline target (SSE2 on x86-64).
-    Plain,
-    /// AVX2 (x86-64 only; falls back to `Plain` where not available).
-    Avx2,
-    /// AVX-512F (8 f64 lanes per register; x86-64 only; falls back to `Avx2`, then `Plain`).
-    Avx512,
-}
-
-impl Isa {
-    /// The best version this CPU runs.
-    pub(crate) fn detect() -> Self {
-        #[cfg(target_arch = "x86_64")]
-        {
-            if std::arch::is_x86_feature_detected!("avx512f") {
-                return Isa::Avx512;
-            }
-            if std::arch::is_x86_feature_detected!("avx2") {
-                return Isa::Avx2;
-            }
-        }
-        Isa::Plain
-    }
-
-    /// `self` if this CPU runs it, else the best version below it.
-    #[inline]
-    fn available(self) -> Self {
-        #[cfg(target_arch = "x86_64")]
-        {
-            if self == Isa::Avx512 && std::arch::is_x86_feature_detected!("avx512f") {
-                return Isa::Avx512;
-            }
-            if self != Isa::Plain && std::arch::is_x86_feature_detected!("avx2") {
-                return Isa::Avx2;
-            }
-        }
-        Isa::Plain
-    }
-}
-
 fn spectral_plain(c: &BatchConsts<'_>, views: &[DVec3], basis: &mut [DVec3], s: &mut [DVec4]) {
     spectral_body(c, views, basis, s)
 }
@@ -506,8 +465,8 @@ fn weighted_avx512(
 /// direction-major), with the kernel version `isa`.
 pub(crate) fn spectral(isa: Isa, c: &BatchConsts<'_>, views: &[DVec3], basis: &mut [DVec3], s: &mut [DVec4]) {
     debug_assert!(basis.len() == views.len() && s.len() == views.len() * c.amp.len());
-    match isa.available() {
-        // SAFETY (both): `available` returns a version only where the CPU has its features.
+    match isa.at_most() {
+        // SAFETY (both): `at_most` lowers the level to one this CPU runs (AVX-512 F/DQ/VL or AVX2).
         #[cfg(target_arch = "x86_64")]
         Isa::Avx512 => unsafe { spectral_avx512(c, views, basis, s) },
         #[cfg(target_arch = "x86_64")]
@@ -525,8 +484,8 @@ pub(crate) fn weighted(
     w_pol: &[f64],
     out: &mut WeightedOut<'_>,
 ) {
-    match isa.available() {
-        // SAFETY (both): `available` returns a version only where the CPU has its features.
+    match isa.at_most() {
+        // SAFETY (both): `at_most` lowers the level to one this CPU runs (AVX-512 F/DQ/VL or AVX2).
         #[cfg(target_arch = "x86_64")]
         Isa::Avx512 => unsafe { weighted_avx512(c, views, w_s0, w_pol, out) },
         #[cfg(target_arch = "x86_64")]

@@ -30,9 +30,10 @@ use skypol_polar::light::check_weights;
 use skypol_polar::{LightField, SpectralBands, StokesBatch, WeightedBatch};
 
 use crate::error::SkyError;
-use crate::rayleigh_kernel::{self, BatchConsts, Isa, WeightedOut};
+use crate::rayleigh_kernel::{self, BatchConsts, WeightedOut};
 use crate::sky_params::{BandRadiance, SkyParams};
 use crate::sun::{Site, SunPosition, SunSource};
+use skypol_vmath::Isa;
 
 /// Below this squared horizontal length of the view, the view is treated as the zenith and the
 /// basis is north (+y), as in [`skypol_polar::meridian_basis`].

@@ -374,7 +374,8 @@ fn kernel_matches_the_scalar_reference() {
 /// no `mul_add`: LLVM never fuses without it).
 #[test]
 fn plain_and_avx2_kernels_are_bit_identical() {
-    use crate::rayleigh_kernel::{Isa, WeightedOut, spectral, weighted};
+    use crate::rayleigh_kernel::{WeightedOut, spectral, weighted};
+    use skypol_vmath::Isa;
     #[cfg(target_arch = "x86_64")]
     if !std::arch::is_x86_feature_detected!("avx512f") {
         eprintln!("no AVX-512F on this CPU: it is checked as its fallback");

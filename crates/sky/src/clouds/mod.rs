@@ -80,7 +80,8 @@ use skypol_polar::{LightField, SpectralBands, StokesBatch, WeightedBatch};
 use crate::error::{SkyError, check_range};
 use crate::solar_spectrum::f0_for_bands;
 use crate::sun::SunSource;
-use noise::{Isa, NoiseField, inv_norm_cdf};
+use noise::{NoiseField, inv_norm_cdf};
+use skypol_vmath::Isa;
 
 /// Mean Earth radius, m (for the horizon distance of the layer).
 pub const EARTH_RADIUS_M: f64 = 6.371e6;

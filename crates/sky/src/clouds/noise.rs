@@ -16,7 +16,6 @@
 
 #[path = "noise_batch.rs"]
 mod batch;
-pub(crate) use batch::Isa;
 
 /// Number of fBm octaves.
 pub(crate) const OCTAVES: u32 = 5;
@@ -166,9 +165,9 @@ impl NoiseField {
     }
 
     /// `out[i]` = the field at `(xs[i], ys[i])` for `i < out.len()`, bit-identical to
-    /// [`Self::value`], with the kernel version `isa` (from [`Isa::detect`]).
+    /// [`Self::value`], with the kernel level `isa` (`skypol_vmath::Isa::detect()`).
     #[inline]
-    pub(crate) fn values_into(&self, isa: Isa, xs: &[f64], ys: &[f64], out: &mut [f64]) {
+    pub(crate) fn values_into(&self, isa: skypol_vmath::Isa, xs: &[f64], ys: &[f64], out: &mut [f64]) {
         batch::fbm_batch_with(isa, &self.keys, xs, ys, out);
     }
 

@@ -10,6 +10,8 @@
 //! IEEE operations in the same order per lane as the scalar code (no fused multiply-add), so all
 //! give the same bits as [`fbm`](super::fbm); the tests check it.
 
+use skypol_vmath::Isa;
+
 use super::{OCTAVES, fade, mix64};
 
 /// Points per kernel call.
@@ -139,48 +141,8 @@ fn fbm_batch_avx512(keys: &[u64; OCTAVES as usize], xs: &[f64], ys: &[f64], out:
     fbm_batch_generic(keys, xs, ys, out);
 }
 
-/// Which compiled version of a kernel runs.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub(crate) enum Isa {
-    /// The target's baseline (SSE2 on x86-64).
-    Baseline,
-    /// AVX2 (x86-64 only).
-    Avx2,
-    /// AVX-512 F + DQ + VL (x86-64 only).
-    Avx512,
-}
-
-impl Isa {
-    /// The best version this CPU runs.
-    pub(crate) fn detect() -> Self {
-        #[cfg(target_arch = "x86_64")]
-        {
-            if std::arch::is_x86_feature_detected!("avx512f")
-                && std::arch::is_x86_feature_detected!("avx512dq")
-                && std::arch::is_x86_feature_detected!("avx512vl")
-            {
-                return Isa::Avx512;
-            }
-            if std::arch::is_x86_feature_detected!("avx2") {
-                return Isa::Avx2;
-            }
-        }
-        Isa::Baseline
-    }
-
-    /// Whether this CPU can run `self`.
-    #[cfg(test)]
-    pub(crate) fn available(self) -> bool {
-        match self {
-            Isa::Baseline => true,
-            Isa::Avx2 => matches!(Self::detect(), Isa::Avx2 | Isa::Avx512),
-            Isa::Avx512 => Self::detect() == Isa::Avx512,
-        }
-    }
-}
-
 /// `out[i] = fbm(keys, xs[i], ys[i])` for `i < out.len()` (bit-identical to the scalar
-/// [`super::fbm`]), with the given kernel version; the caller checks that the CPU has it.
+/// [`super::fbm`]), with the kernel level `isa` (lowered to what this CPU runs).
 pub(crate) fn fbm_batch_with(
     isa: Isa,
     keys: &[u64; OCTAVES as usize],
@@ -188,12 +150,12 @@ pub(crate) fn fbm_batch_with(
     ys: &[f64],
     out: &mut [f64],
 ) {
-    match isa {
+    match isa.at_most() {
         #[cfg(target_arch = "x86_64")]
-        // SAFETY: `Isa::detect` (or the test's `available`) found AVX-512 F/DQ/VL on this CPU.
+        // SAFETY: `at_most` lowered the level to one this CPU runs (AVX-512 F/DQ/VL).
         Isa::Avx512 => unsafe { fbm_batch_avx512(keys, xs, ys, out) },
         #[cfg(target_arch = "x86_64")]
-        // SAFETY: AVX2 was detected on this CPU.
+        // SAFETY: as above (AVX2).
         Isa::Avx2 => unsafe { fbm_batch_avx2(keys, xs, ys, out) },
         _ => fbm_batch_baseline(keys, xs, ys, out),
     }
@@ -229,10 +191,7 @@ mod tests {
         let keys = octave_keys(42);
         let (xs, ys) = points(10_003); // not a multiple of LANES: the tail is exercised
         let want: Vec<u64> = xs.iter().zip(&ys).map(|(x, y)| fbm(&keys, *x, *y).to_bits()).collect();
-        for isa in [Isa::Baseline, Isa::Avx2, Isa::Avx512] {
-            if !isa.available() {
-                continue;
-            }
+        for isa in Isa::ALL.into_iter().filter(|i| i.is_available()) {
             let mut out = vec![f64::NAN; xs.len()];
             fbm_batch_with(isa, &keys, &xs, &ys, &mut out);
             for (i, (o, w)) in out.iter().zip(&want).enumerate() {
