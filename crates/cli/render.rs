@@ -276,7 +276,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         let dop_max =
             last_map.as_ref().map(|m| m.dop.iter().copied().filter(|d| d.is_finite()).fold(0.0, f32::max));
         eprintln!(
-            "wrote {} frame(s) of {n}x{n} px to {} in {:.2} s (sky {:.2} s, encoding {:.2} s, writing {:.2} s); \
+            "wrote {} frame(s) of {n}x{n} px to {} in {:.2} s (sky {:.2} s, encoding {:.2} s, writing after encoding {:.2} s); \
              first frame {}: sun azimuth {:.2} deg, elevation {:.2} deg; max DoP {:.3}",
             frames.len(),
             args.out.display(),
