@@ -34,6 +34,7 @@
 use crate::geometry::{TWO_LN10, Trig, cond_from_normal};
 use crate::ls::{QR_COND, fold_phi};
 use crate::solution::{COND_LIMIT, MIN_DEGREE, Solution, SolveFlags};
+pub(crate) use skypol_vmath::Isa;
 
 /// Samples per chunk (8 f64 = one AVX-512 vector, two AVX2 vectors).
 pub(crate) const LANES: usize = 8;
@@ -53,54 +54,9 @@ const _: () = assert!(REDO_COND < QR_COND && REDO_COND < COND_LIMIT);
 /// `1 + d cos(2phi - 2a_i1) >= 1 - d` at an exact solution) the fast path keeps.
 const DEN_MIN: f64 = 0.05;
 
-/// Which compiled version of the kernel to run.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub(crate) enum Isa {
-    /// The target's baseline (SSE2 on x86-64).
-    Plain,
-    /// AVX2 (x86-64 only, run-time detected).
-    #[cfg(target_arch = "x86_64")]
-    Avx2,
-    /// AVX-512 F + DQ + VL (x86-64 only, run-time detected): one vector per chunk of 8.
-    #[cfg(target_arch = "x86_64")]
-    Avx512,
-}
-
-impl Isa {
-    /// The best version this CPU runs.
-    pub(crate) fn detect() -> Self {
-        #[cfg(target_arch = "x86_64")]
-        {
-            if std::arch::is_x86_feature_detected!("avx512f")
-                && std::arch::is_x86_feature_detected!("avx512dq")
-                && std::arch::is_x86_feature_detected!("avx512vl")
-            {
-                return Isa::Avx512;
-            }
-            if std::arch::is_x86_feature_detected!("avx2") {
-                return Isa::Avx2;
-            }
-        }
-        Isa::Plain
-    }
-
-    /// Whether this CPU runs `self`.
-    #[cfg(test)]
-    pub(crate) fn available(self) -> bool {
-        match self {
-            Isa::Plain => true,
-            #[cfg(target_arch = "x86_64")]
-            Isa::Avx2 => matches!(Self::detect(), Isa::Avx2 | Isa::Avx512),
-            #[cfg(target_arch = "x86_64")]
-            Isa::Avx512 => Self::detect() == Isa::Avx512,
-        }
-    }
-}
-
 /// Solves `out.len()` samples of three units (`v`: row-major, `3 out.len()` voltages). `scalar`
 /// solves one sample with the scalar code (for the lanes the fast path leaves, see the module
-/// documentation). Lengths are checked by the caller; `isa` must be available on this CPU
-/// ([`Isa::detect`]).
+/// documentation). Lengths are checked by the caller; `isa` is capped at [`Isa::detect`].
 pub(crate) fn solve3(
     isa: Isa,
     trig: &[Trig; N],
@@ -108,15 +64,15 @@ pub(crate) fn solve3(
     out: &mut [Solution],
     scalar: &dyn Fn(&[f64]) -> Solution,
 ) {
-    match isa {
-        Isa::Plain => solve3_plain(trig, v, out, scalar),
+    // Never above what this CPU runs, whatever the caller asked for.
+    match isa.at_most() {
         #[cfg(target_arch = "x86_64")]
-        // SAFETY: `Isa::Avx2` is used only where `Isa::detect` (or the tests' `available`) found
-        // AVX2 on this CPU.
-        Isa::Avx2 => unsafe { solve3_avx2(trig, v, out, scalar) },
-        #[cfg(target_arch = "x86_64")]
-        // SAFETY: as above, AVX-512 F/DQ/VL were detected.
+        // SAFETY: `at_most` caps the level at `Isa::detect()`: AVX-512 F/DQ/VL are present.
         Isa::Avx512 => unsafe { solve3_avx512(trig, v, out, scalar) },
+        #[cfg(target_arch = "x86_64")]
+        // SAFETY: as above, AVX2 is present.
+        Isa::Avx2 => unsafe { solve3_avx2(trig, v, out, scalar) },
+        _ => solve3_plain(trig, v, out, scalar),
     }
 }
 

@@ -128,18 +128,14 @@ fn batch_matches_scalar_solve_with_identical_flags() {
 
 #[test]
 fn every_compiled_version_gives_the_same_bits() {
-    #[cfg(target_arch = "x86_64")]
-    let isas = [Isa::Plain, Isa::Avx2, Isa::Avx512];
-    #[cfg(not(target_arch = "x86_64"))]
-    let isas = [Isa::Plain];
     for (i, units) in unit_sets().iter().enumerate() {
         let solver = LsSolver::new(units).unwrap();
         let n = 100_005;
         let v = samples(units, n, 99 + i as u64);
         let mut want = vec![Solution::invalid(SolveFlags::GOOD); n];
         solver.solve_batch_isa(Isa::Plain, &v, &mut want);
-        for isa in isas {
-            if !isa.available() {
+        for isa in Isa::ALL {
+            if !isa.is_available() {
                 eprintln!("{isa:?} not available on this CPU: not compared");
                 continue;
             }
