@@ -202,6 +202,96 @@ fn stokes(asv: DVec4, g: f64) -> DVec4 {
     DVec4::new(p.x, p.y, p.z, 0.0)
 }
 
+/// Below this view cosine the one-band chunk hands a direction to the scalar path (its merged
+/// reciprocal `1/(z x')` would lose range at grazing views).
+const ONE_BAND_MIN_Z: f64 = 1e-100;
+
+/// One chunk of the spectral kernel at a single band, with two divisions per lane instead of
+/// three: with `x' = tau - a z` (= z (b - a)) and `r = 1/(z x')`, `1/mu = r x'` and
+/// `g = amp (exp(-a) - exp(-b)) / x' = amp (exp(-a) - exp(-b)) r z` (the `1/mu` of g cancels the
+/// `z` of `1/x`). At one band the divider (a division or square root costs ~2 cycles per lane on
+/// AVX-512) is the bottleneck of `sky.rayleigh_1band`. The basis is computed exactly as in
+/// [`geometry`] (every path returns the same basis); `1/mu` and g agree with [`geometry`] and
+/// [`band_g`] up to the rounding of the reciprocal (a few ulp: the 1e-12 rule). The series is
+/// chosen by `|x'| < 1e-2 z`, i.e. `|b - a| < 1e-2` up to rounding, where both forms agree to
+/// ~2e-14. Directions that are not lit, at the zenith, or grazing (`z <= ONE_BAND_MIN_Z`) take
+/// the scalar path.
+#[inline(always)]
+fn one_band_chunk(
+    c: &BatchConsts<'_>,
+    views: &[DVec3; LANES],
+    n: usize,
+    basis: &mut [DVec3],
+    so: &mut [DVec4],
+) {
+    let (sx, sy, sz) = (c.sun.x, c.sun.y, c.sun.z);
+    let (amp, tau, a, ena) = (c.amp[0], c.tau[0], c.a[0], c.exp_neg_a[0]);
+    let mut common = 0u32;
+    let mut series_lanes = 0u32;
+    let (mut bx, mut by, mut bz) = ([0.0; LANES], [0.0; LANES], [0.0; LANES]);
+    let (mut s0, mut s1, mut s2) = ([0.0; LANES], [0.0; LANES], [0.0; LANES]);
+    let (mut xb, mut g_series_base) = ([0.0; LANES], [0.0; LANES]);
+    for l in 0..LANES {
+        let (x, y, z) = (views[l].x, views[l].y, views[l].z);
+        let cg = sx * x + sy * y + sz * z;
+        let q = x * x + y * y;
+        common += u32::from(z > ONE_BAND_MIN_Z && q > ZENITH_Q);
+        let xp = tau - a * z;
+        let series = xp.abs() < SERIES_BELOW * z;
+        series_lanes += u32::from(series);
+        let xs = if series { 1.0 } else { xp };
+        // The basis exactly as `geometry` computes it (every path returns the same basis).
+        let inv_q = 1.0 / q;
+        let root = inv_q.sqrt();
+        let r = 1.0 / (z * xs);
+        let inv_mu = r * xs;
+        bx[l] = -x * z * root;
+        by[l] = -y * z * root;
+        bz[l] = q * root;
+        let e_m = sx * y - sy * x;
+        let e_y = sz - cg * z;
+        let pol = c.dmf * inv_q;
+        let b = tau * inv_mu;
+        let g_direct = amp * (ena - skypol_vmath::exp_nonpositive(-b)) * (r * z);
+        xb[l] = b - a;
+        g_series_base[l] = amp * inv_mu * ena;
+        let ang = 1.0 + c.f * cg * cg;
+        s0[l] = ang * g_direct;
+        s1[l] = pol * (e_m * e_m - e_y * e_y) * g_direct;
+        s2[l] = pol * 2.0 * e_m * e_y * g_direct;
+        // Keep the un-multiplied Stokes shape for the series lanes (below).
+        if series {
+            s0[l] = ang;
+            s1[l] = pol * (e_m * e_m - e_y * e_y);
+            s2[l] = pol * 2.0 * e_m * e_y;
+        }
+    }
+    if series_lanes > 0 {
+        // mu within ~1 % of mu0 (rare): g = amp / mu exp(-a) h(b - a), as `band_g`.
+        for l in 0..LANES {
+            let z = views[l].z;
+            if (tau - a * z).abs() < SERIES_BELOW * z {
+                let g = g_series_base[l] * series_h(xb[l]);
+                s0[l] *= g;
+                s1[l] *= g;
+                s2[l] *= g;
+            }
+        }
+    }
+    // `basis` and `so` hold the chunk's `n` real directions (fewer than LANES in a tail).
+    for (l, (bo, o)) in basis.iter_mut().zip(so.iter_mut()).enumerate() {
+        *bo = DVec3::new(bx[l], by[l], bz[l]);
+        *o = DVec4::new(s0[l], s1[l], s2[l], 0.0);
+    }
+    if common != LANES as u32 {
+        for (v, (bo, o)) in views.iter().zip(basis.iter_mut().zip(so.iter_mut())).take(n) {
+            if !(v.z > ONE_BAND_MIN_Z && v.x * v.x + v.y * v.y > ZENITH_Q) {
+                special_spectral(c, *v, bo, std::slice::from_mut(o));
+            }
+        }
+    }
+}
+
 /// Bands per block of the spectral kernel (the g values of a block stay on the stack).
 const BAND_BLOCK: usize = 32;
 
@@ -216,14 +306,12 @@ fn spectral_chunk(
     so: &mut [DVec4],
 ) {
     let nb = c.amp.len();
+    if nb == 1 {
+        return one_band_chunk(c, views, n, basis, so);
+    }
     let geo = geometry(c, views);
     store_basis(&geo, basis);
-    if nb == 1 {
-        let g = band_g(&geo.inv_mu, c.amp[0], c.tau[0], c.a[0], c.exp_neg_a[0]);
-        for (l, o) in so.iter_mut().enumerate() {
-            *o = stokes(DVec4::new(geo.ang[l], geo.s1[l], geo.s2[l], 0.0), g[l]);
-        }
-    } else {
+    {
         let mut gb = [[0.0; LANES]; BAND_BLOCK];
         let mut b0 = 0;
         while b0 < nb {
