@@ -368,8 +368,8 @@ impl LsSolver {
     /// infinite voltage gets a NaN solution flagged [`SolveFlags::NONFINITE_INPUT`]; the call only
     /// fails when the lengths do not match.
     ///
-    /// Three units (the paper's sensor) take a vectorised kernel (8 samples at a time, AVX2 when
-    /// the CPU has it) with the vectorisable `exp` and `atan2` of `skypol_vmath`: its results agree
+    /// Three units (the paper's sensor) take a vectorised kernel (8 samples at a time, AVX2 or
+    /// AVX-512 as the CPU has them) with the vectorisable `exp` and `atan2` of `skypol_vmath`: its results agree
     /// with [`Self::solve`] to ~1e-14 (tested to 1e-12) with identical flags, and are the same on
     /// every CPU and at any batch split (see `ls_batch.rs`). Other unit counts use [`Self::solve`]'s
     /// code per sample.

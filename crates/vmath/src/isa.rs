@@ -10,10 +10,13 @@
 pub enum Isa {
     /// The target's baseline (SSE2 on x86-64).
     Plain,
-    /// AVX2: `#[target_feature(enable = "avx2")]`.
+    /// AVX2: `#[target_feature(enable = "avx2")]` (which implies AVX and SSE4.2).
     Avx2,
     /// AVX-512 F + DQ + VL (8 f64 lanes per register, 64-bit integer multiplies and
-    /// conversions): `#[target_feature(enable = "avx512f,avx512dq,avx512vl")]`.
+    /// conversions): `#[target_feature(enable = "avx512f,avx512dq,avx512vl")]`, or a subset of
+    /// these. rustc's `avx512f` implies `avx2`, `fma` and `f16c`, so [`Isa::detect`] checks those
+    /// too (a VM can hide a feature the hardware has). Enabling `fma` lets LLVM use FMA only
+    /// for explicit `mul_add`, which the kernels never call.
     Avx512,
 }
 
@@ -26,13 +29,17 @@ impl Isa {
     pub fn detect() -> Self {
         #[cfg(target_arch = "x86_64")]
         {
-            if std::arch::is_x86_feature_detected!("avx512f")
+            let avx2 = std::arch::is_x86_feature_detected!("avx2");
+            if avx2
+                && std::arch::is_x86_feature_detected!("fma")
+                && std::arch::is_x86_feature_detected!("f16c")
+                && std::arch::is_x86_feature_detected!("avx512f")
                 && std::arch::is_x86_feature_detected!("avx512dq")
                 && std::arch::is_x86_feature_detected!("avx512vl")
             {
                 return Isa::Avx512;
             }
-            if std::arch::is_x86_feature_detected!("avx2") {
+            if avx2 {
                 return Isa::Avx2;
             }
         }
