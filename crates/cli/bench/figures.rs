@@ -464,7 +464,8 @@ pub fn render(plan: &Plan, out: &mut dyn FnMut(Figure)) -> anyhow::Result<()> {
             rep,
         );
         drop(map);
-        // What `skypol render` does: the map, then the four files encoded concurrently.
+        // What `skypol render` computes: the map, then the four files encoded concurrently (the
+        // writes to disk, which depend on the file system, are left out).
         record(
             3,
             timed(|| {
@@ -492,7 +493,9 @@ pub fn render(plan: &Plan, out: &mut dyn FnMut(Figure)) -> anyhow::Result<()> {
         ("render.png", format!("encode_png {px} x 3 (radiance, DoP, AoP), one after another"), png_s, None),
         (
             "render.total",
-            format!("map, then EXR + 3 PNG encoded concurrently (as skypol render), {px}"),
+            format!(
+                "map, then EXR + 3 PNG encoded concurrently (as skypol render; disk writes not timed), {px}"
+            ),
             total_s,
             (!plan.quick).then_some(1.0),
         ),
