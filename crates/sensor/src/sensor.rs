@@ -363,24 +363,25 @@ impl Sensor {
         e.attitude = attitude;
         let n = r.len();
         for c in e.bx.iter_mut().chain(e.by.iter_mut()) {
-            c.clear();
+            c.resize(n, 0.0);
         }
-        for (v, x) in ws.views.iter().zip(&ws.batch.basis_x[..n]) {
+        let [bx0, bx1, bx2] = &mut e.bx;
+        let [by0, by1, by2] = &mut e.by;
+        for (i, (v, x)) in ws.views.iter().zip(&ws.batch.basis_x[..n]).enumerate() {
             // Propagation k = -view; second basis axis y = k x x.
             let y = (-*v).cross(*x);
-            for k in 0..3 {
-                e.bx[k].push(x[k]);
-                e.by[k].push(y[k]);
-            }
+            (bx0[i], bx1[i], bx2[i]) = (x.x, x.y, x.z);
+            (by0[i], by1[i], by2[i]) = (y.x, y.y, y.z);
         }
         // a = sum_b c0_b S0_b, b1 = sum_b c1_b S1_b, b2 = sum_b c1_b S2_b (band-integrated by the
-        // light field itself: the spectral vectors are never stored).
-        e.a.clear();
-        e.a.extend_from_slice(&ws.batch.s0[..n]);
-        e.b1.clear();
-        e.b1.extend_from_slice(&ws.batch.s1[..n]);
-        e.b2.clear();
-        e.b2.extend_from_slice(&ws.batch.s2[..n]);
+        // light field itself: the spectral vectors are never stored). Taken over by swapping
+        // buffers (the light field refills the workspace's on the next call).
+        std::mem::swap(&mut e.a, &mut ws.batch.s0);
+        std::mem::swap(&mut e.b1, &mut ws.batch.s1);
+        std::mem::swap(&mut e.b2, &mut ws.batch.s2);
+        for c in [&mut e.a, &mut e.b1, &mut e.b2] {
+            c.truncate(n);
+        }
         k
     }
 
