@@ -1,4 +1,4 @@
-//! `atan2(y, x)`: branch-free, auto-vectorisable, within 2 ulp of the correctly rounded result.
+//! `atan2(y, x)`: branch-free, auto-vectorisable, within 2 ulp of `f64::atan2` (tested).
 //!
 //! # Algorithm
 //!
@@ -91,7 +91,7 @@ fn sel(c: bool, a: f64, b: f64) -> f64 {
 
 /// atan2(y, x) in [-pi, pi], the angle of the point (x, y) from the positive x axis.
 ///
-/// Within 2 ulp of the exact value; special values (signed zeros, infinities, NaN) exactly as
+/// Within 2 ulp of `f64::atan2` (module docs); special values (signed zeros, infinities, NaN) exactly as
 /// IEEE 754 `atan2` (module documentation). Branch-free and made of basic IEEE operations only,
 /// so a loop calling it vectorises and gives the same bits on every target.
 #[inline(always)]
