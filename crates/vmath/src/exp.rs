@@ -235,20 +235,20 @@ mod tests {
         }
     }
 
-    /// Share of results that differ from libm (`cargo test --release -p skypol-vmath -- --ignored
-    /// --nocapture exp_stats`).
+    /// The documented share of results 1 ulp from libm (~10 %; the rest equal): it stays well
+    /// below 1 in 5 (a worse polynomial or reduction shows up here before it breaks the bound).
     #[test]
-    #[ignore]
-    fn exp_stats() {
+    fn share_of_results_off_by_one_ulp() {
         let mut g = Mix(9);
-        let n = 10_000_000;
+        let n = 1_000_000;
         let off = (0..n)
             .filter(|_| {
                 let x = -708.0 + 1417.0 * g.next();
                 exp(x) != x.exp()
             })
             .count();
-        println!("{off} of {n} differ from libm by 1 ulp");
+        let share = off as f64 / n as f64;
+        assert!(share < 0.2, "{off} of {n} differ from libm");
     }
 
     /// The non-positive variant is `exp` bit for bit on x <= 0, 1 above.
