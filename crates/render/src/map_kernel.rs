@@ -136,32 +136,8 @@ fn pixels_generic(input: &PixelsIn<'_>, out: &mut PixelsOut) {
     }
 }
 
-fn pixels_baseline(input: &PixelsIn<'_>, out: &mut PixelsOut) {
-    pixels_generic(input, out);
-}
-
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
-fn pixels_avx2(input: &PixelsIn<'_>, out: &mut PixelsOut) {
-    pixels_generic(input, out);
-}
-
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx512f,avx512dq,avx512vl")]
-fn pixels_avx512(input: &PixelsIn<'_>, out: &mut PixelsOut) {
-    pixels_generic(input, out);
-}
-
-/// The five output channels of a row of pixels, with the given kernel version (or the best one
-/// below it that this CPU runs).
-pub(crate) fn pixels_with(isa: Isa, input: &PixelsIn<'_>, out: &mut PixelsOut) {
-    match isa.at_most() {
-        #[cfg(target_arch = "x86_64")]
-        // SAFETY: `at_most` checked that this CPU runs AVX-512 F/DQ/VL.
-        Isa::Avx512 => unsafe { pixels_avx512(input, out) },
-        #[cfg(target_arch = "x86_64")]
-        // SAFETY: `at_most` checked that this CPU runs AVX2.
-        Isa::Avx2 => unsafe { pixels_avx2(input, out) },
-        _ => pixels_baseline(input, out),
-    }
+skypol_vmath::multiversion! {
+    /// The five output channels of a row of pixels, with the given kernel level (or the best one
+    /// below it that this CPU runs).
+    pub(crate) fn pixels_with(input: &PixelsIn<'_>, out: &mut PixelsOut) = pixels_generic;
 }

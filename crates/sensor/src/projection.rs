@@ -62,20 +62,8 @@ fn power_generic(axis: DVec3, r: &Rays<'_>) -> f64 {
     ((acc[0] + acc[1]) + (acc[2] + acc[3])) + ((acc[4] + acc[5]) + (acc[6] + acc[7]))
 }
 
-fn power_plain(axis: DVec3, r: &Rays<'_>) -> f64 {
-    power_generic(axis, r)
-}
-
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
-fn power_avx2(axis: DVec3, r: &Rays<'_>) -> f64 {
-    power_generic(axis, r)
-}
-
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx512f,avx512dq,avx512vl")]
-fn power_avx512(axis: DVec3, r: &Rays<'_>) -> f64 {
-    power_generic(axis, r)
+skypol_vmath::multiversion! {
+    fn power(axis: DVec3, r: &Rays<'_>) -> f64 = power_generic;
 }
 
 /// `sum_r w_r (A_r + B1_r cos 2theta_r + B2_r sin 2theta_r)` for the polarizer `axis` (world
@@ -88,15 +76,7 @@ pub(crate) fn diode_power(isa: Isa, axis: DVec3, rays: &Rays<'_>) -> f64 {
             .all(|s| s.len() == n),
         "ray set slices of unequal length"
     );
-    match isa.at_most() {
-        #[cfg(target_arch = "x86_64")]
-        // SAFETY: `at_most` lowered the level to one this CPU runs.
-        Isa::Avx512 => unsafe { power_avx512(axis, rays) },
-        #[cfg(target_arch = "x86_64")]
-        // SAFETY: as above.
-        Isa::Avx2 => unsafe { power_avx2(axis, rays) },
-        _ => power_plain(axis, rays),
-    }
+    power(isa, axis, rays)
 }
 
 #[cfg(test)]

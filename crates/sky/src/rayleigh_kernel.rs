@@ -499,68 +499,25 @@ pub(crate) struct WeightedOut<'a> {
     pub(crate) s2: &'a mut [f64],
 }
 
-fn spectral_plain(c: &BatchConsts<'_>, views: &[DVec3], basis: &mut [DVec3], s: &mut [DVec4]) {
-    spectral_body(c, views, basis, s)
+skypol_vmath::multiversion! {
+    fn spectral_at(c: &BatchConsts<'_>, views: &[DVec3], basis: &mut [DVec3], s: &mut [DVec4]) = spectral_body;
 }
 
-fn weighted_plain(
-    c: &BatchConsts<'_>,
-    views: &[DVec3],
-    w_s0: &[f64],
-    w_pol: &[f64],
-    out: &mut WeightedOut<'_>,
-) {
-    weighted_body(c, views, w_s0, w_pol, out)
-}
-
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
-fn spectral_avx2(c: &BatchConsts<'_>, views: &[DVec3], basis: &mut [DVec3], s: &mut [DVec4]) {
-    spectral_body(c, views, basis, s)
-}
-
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
-fn weighted_avx2(
-    c: &BatchConsts<'_>,
-    views: &[DVec3],
-    w_s0: &[f64],
-    w_pol: &[f64],
-    out: &mut WeightedOut<'_>,
-) {
-    weighted_body(c, views, w_s0, w_pol, out)
-}
-
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx512f")]
-fn spectral_avx512(c: &BatchConsts<'_>, views: &[DVec3], basis: &mut [DVec3], s: &mut [DVec4]) {
-    spectral_body(c, views, basis, s)
-}
-
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx512f")]
-fn weighted_avx512(
-    c: &BatchConsts<'_>,
-    views: &[DVec3],
-    w_s0: &[f64],
-    w_pol: &[f64],
-    out: &mut WeightedOut<'_>,
-) {
-    weighted_body(c, views, w_s0, w_pol, out)
+skypol_vmath::multiversion! {
+    fn weighted_at(
+        c: &BatchConsts<'_>,
+        views: &[DVec3],
+        w_s0: &[f64],
+        w_pol: &[f64],
+        out: &mut WeightedOut<'_>,
+    ) = weighted_body;
 }
 
 /// Spectral Stokes vectors of `views` into `basis` (one per view) and `s` (`amp.len()` per view,
 /// direction-major), with the kernel version `isa`.
 pub(crate) fn spectral(isa: Isa, c: &BatchConsts<'_>, views: &[DVec3], basis: &mut [DVec3], s: &mut [DVec4]) {
     debug_assert!(basis.len() == views.len() && s.len() == views.len() * c.amp.len());
-    match isa.at_most() {
-        // SAFETY (both): `at_most` lowers the level to one this CPU runs (AVX-512 F/DQ/VL or AVX2).
-        #[cfg(target_arch = "x86_64")]
-        Isa::Avx512 => unsafe { spectral_avx512(c, views, basis, s) },
-        #[cfg(target_arch = "x86_64")]
-        Isa::Avx2 => unsafe { spectral_avx2(c, views, basis, s) },
-        _ => spectral_plain(c, views, basis, s),
-    }
+    spectral_at(isa, c, views, basis, s)
 }
 
 /// Band-weighted sums of `views` into `out`, with the kernel version `isa`.
@@ -572,12 +529,5 @@ pub(crate) fn weighted(
     w_pol: &[f64],
     out: &mut WeightedOut<'_>,
 ) {
-    match isa.at_most() {
-        // SAFETY (both): `at_most` lowers the level to one this CPU runs (AVX-512 F/DQ/VL or AVX2).
-        #[cfg(target_arch = "x86_64")]
-        Isa::Avx512 => unsafe { weighted_avx512(c, views, w_s0, w_pol, out) },
-        #[cfg(target_arch = "x86_64")]
-        Isa::Avx2 => unsafe { weighted_avx2(c, views, w_s0, w_pol, out) },
-        _ => weighted_plain(c, views, w_s0, w_pol, out),
-    }
+    weighted_at(isa, c, views, w_s0, w_pol, out)
 }

@@ -54,45 +54,16 @@ const _: () = assert!(REDO_COND < QR_COND && REDO_COND < COND_LIMIT);
 /// `1 + d cos(2phi - 2a_i1) >= 1 - d` at an exact solution) the fast path keeps.
 const DEN_MIN: f64 = 0.05;
 
-/// Solves `out.len()` samples of three units (`v`: row-major, `3 out.len()` voltages). `scalar`
-/// solves one sample with the scalar code (for the lanes the fast path leaves, see the module
-/// documentation). Lengths are checked by the caller; `isa` is capped at [`Isa::detect`].
-pub(crate) fn solve3(
-    isa: Isa,
-    trig: &[Trig; N],
-    v: &[f64],
-    out: &mut [Solution],
-    scalar: &dyn Fn(&[f64]) -> Solution,
-) {
-    // Never above what this CPU runs, whatever the caller asked for.
-    match isa.at_most() {
-        #[cfg(target_arch = "x86_64")]
-        // SAFETY: `at_most` caps the level at `Isa::detect()`: AVX-512 F/DQ/VL are present.
-        Isa::Avx512 => unsafe { solve3_avx512(trig, v, out, scalar) },
-        #[cfg(target_arch = "x86_64")]
-        // SAFETY: as above, AVX2 is present.
-        Isa::Avx2 => unsafe { solve3_avx2(trig, v, out, scalar) },
-        _ => solve3_plain(trig, v, out, scalar),
-    }
-}
-
-#[inline(never)]
-fn solve3_plain(trig: &[Trig; N], v: &[f64], out: &mut [Solution], scalar: &dyn Fn(&[f64]) -> Solution) {
-    solve3_impl(trig, v, out, scalar)
-}
-
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
-#[inline(never)]
-fn solve3_avx2(trig: &[Trig; N], v: &[f64], out: &mut [Solution], scalar: &dyn Fn(&[f64]) -> Solution) {
-    solve3_impl(trig, v, out, scalar)
-}
-
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx512f,avx512dq,avx512vl")]
-#[inline(never)]
-fn solve3_avx512(trig: &[Trig; N], v: &[f64], out: &mut [Solution], scalar: &dyn Fn(&[f64]) -> Solution) {
-    solve3_impl(trig, v, out, scalar)
+skypol_vmath::multiversion! {
+    /// Solves `out.len()` samples of three units (`v`: row-major, `3 out.len()` voltages). `scalar`
+    /// solves one sample with the scalar code (for the lanes the fast path leaves, see the module
+    /// documentation). Lengths are checked by the caller; `isa` is capped at [`Isa::detect`].
+    pub(crate) fn solve3(
+        trig: &[Trig; N],
+        v: &[f64],
+        out: &mut [Solution],
+        scalar: &dyn Fn(&[f64]) -> Solution,
+    ) = solve3_impl;
 }
 
 /// The chunk loop: full chunks straight from `v`, the tail padded.

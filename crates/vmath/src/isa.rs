@@ -59,6 +59,62 @@ impl Isa {
     }
 }
 
+/// Defines a function compiled once per [`Isa`] level and dispatched at run time:
+///
+/// ```
+/// # use skypol_vmath::{Isa, multiversion};
+/// #[inline(always)]
+/// fn sum_squares_body(x: &[f64]) -> f64 {
+///     x.iter().map(|v| v * v).sum()
+/// }
+/// multiversion! {
+///     /// Sum of squares (any level gives the same bits).
+///     fn sum_squares(x: &[f64]) -> f64 = sum_squares_body;
+/// }
+/// assert_eq!(sum_squares(Isa::detect(), &[1.0, 2.0]), 5.0);
+/// ```
+///
+/// expands to `fn sum_squares(isa: Isa, x: &[f64]) -> f64`, which lowers `isa` to what this CPU
+/// runs ([`Isa::at_most`]) and calls the body compiled for that level: plain, inside
+/// `#[target_feature(enable = "avx2")]`, or inside
+/// `#[target_feature(enable = "avx512f,avx512dq,avx512vl")]`. The body should be
+/// `#[inline(always)]` (so that it is compiled for each level) and use only IEEE basic operations
+/// (then every level gives the same bits: see the crate docs).
+#[macro_export]
+macro_rules! multiversion {
+    (
+        $(#[$meta:meta])*
+        $vis:vis fn $name:ident($($arg:ident: $ty:ty),* $(,)?) $(-> $ret:ty)? = $body:path;
+    ) => {
+        $(#[$meta])*
+        $vis fn $name(isa: $crate::Isa, $($arg: $ty),*) $(-> $ret)? {
+            fn at_plain($($arg: $ty),*) $(-> $ret)? {
+                $body($($arg),*)
+            }
+            #[cfg(target_arch = "x86_64")]
+            #[target_feature(enable = "avx2")]
+            fn at_avx2($($arg: $ty),*) $(-> $ret)? {
+                $body($($arg),*)
+            }
+            #[cfg(target_arch = "x86_64")]
+            #[target_feature(enable = "avx512f,avx512dq,avx512vl")]
+            fn at_avx512($($arg: $ty),*) $(-> $ret)? {
+                $body($($arg),*)
+            }
+            match isa.at_most() {
+                #[cfg(target_arch = "x86_64")]
+                // SAFETY: `at_most` lowered the level to one this CPU runs; `Isa::detect` checks
+                // every feature enabled here (and those rustc's avx512f implies).
+                $crate::Isa::Avx512 => unsafe { at_avx512($($arg),*) },
+                #[cfg(target_arch = "x86_64")]
+                // SAFETY: as above, AVX2 is present.
+                $crate::Isa::Avx2 => unsafe { at_avx2($($arg),*) },
+                _ => at_plain($($arg),*),
+            }
+        }
+    };
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

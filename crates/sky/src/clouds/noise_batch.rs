@@ -10,8 +10,6 @@
 //! IEEE operations in the same order per lane as the scalar code (no fused multiply-add), so all
 //! give the same bits as [`fbm`](super::fbm); the tests check it.
 
-use skypol_vmath::Isa;
-
 use super::{OCTAVES, fade, mix64};
 
 /// Points per kernel call.
@@ -125,46 +123,18 @@ fn fbm_batch_generic(keys: &[u64; OCTAVES as usize], xs: &[f64], ys: &[f64], out
     }
 }
 
-fn fbm_batch_baseline(keys: &[u64; OCTAVES as usize], xs: &[f64], ys: &[f64], out: &mut [f64]) {
-    fbm_batch_generic(keys, xs, ys, out);
-}
-
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
-fn fbm_batch_avx2(keys: &[u64; OCTAVES as usize], xs: &[f64], ys: &[f64], out: &mut [f64]) {
-    fbm_batch_generic(keys, xs, ys, out);
-}
-
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx512f,avx512dq,avx512vl")]
-fn fbm_batch_avx512(keys: &[u64; OCTAVES as usize], xs: &[f64], ys: &[f64], out: &mut [f64]) {
-    fbm_batch_generic(keys, xs, ys, out);
-}
-
-/// `out[i] = fbm(keys, xs[i], ys[i])` for `i < out.len()` (bit-identical to the scalar
-/// [`super::fbm`]), with the kernel level `isa` (lowered to what this CPU runs).
-pub(crate) fn fbm_batch_with(
-    isa: Isa,
-    keys: &[u64; OCTAVES as usize],
-    xs: &[f64],
-    ys: &[f64],
-    out: &mut [f64],
-) {
-    match isa.at_most() {
-        #[cfg(target_arch = "x86_64")]
-        // SAFETY: `at_most` lowered the level to one this CPU runs (AVX-512 F/DQ/VL).
-        Isa::Avx512 => unsafe { fbm_batch_avx512(keys, xs, ys, out) },
-        #[cfg(target_arch = "x86_64")]
-        // SAFETY: as above (AVX2).
-        Isa::Avx2 => unsafe { fbm_batch_avx2(keys, xs, ys, out) },
-        _ => fbm_batch_baseline(keys, xs, ys, out),
-    }
+skypol_vmath::multiversion! {
+    /// `out[i] = fbm(keys, xs[i], ys[i])` for `i < out.len()` (bit-identical to the scalar
+    /// [`super::fbm`]), with the kernel level `isa` (lowered to what this CPU runs).
+    pub(crate) fn fbm_batch_with(keys: &[u64; OCTAVES as usize], xs: &[f64], ys: &[f64], out: &mut [f64]) =
+        fbm_batch_generic;
 }
 
 #[cfg(test)]
 mod tests {
     use super::super::{fbm, floor_exact, octave_keys};
     use super::*;
+    use skypol_vmath::Isa;
 
     fn points(n: usize) -> (Vec<f64>, Vec<f64>) {
         let mut s = 0x1234_5678_9abc_def0u64;
