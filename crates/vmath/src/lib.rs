@@ -18,6 +18,9 @@
 //! * Results differ from libm's by at most the stated bound, i.e. ~1e-16 relative: the project's
 //!   rule for speed-ups that change results at that level is in `docs/PERFORMANCE.md` (golden
 //!   data to 1e-12).
+//! * **Run-time dispatch**: [`Isa`] is the instruction-set level this CPU runs, and
+//!   [`multiversion!`] defines a kernel compiled once per level (plain, AVX2, AVX-512) and chosen
+//!   at run time.
 #![deny(missing_docs)]
 #![cfg_attr(not(test), deny(clippy::unwrap_used, clippy::expect_used))]
 
