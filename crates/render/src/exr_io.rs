@@ -82,28 +82,15 @@ mod tests {
     use super::*;
 
     fn sample_map(n: usize) -> SkyMap {
-        let f = crate::fisheye::Fisheye::new(n);
-        let mut m = SkyMap {
-            size_px: n,
-            s0: vec![f32::NAN; n * n],
-            s1: vec![f32::NAN; n * n],
-            s2: vec![f32::NAN; n * n],
-            dop: vec![f32::NAN; n * n],
-            aop: vec![f32::NAN; n * n],
-        };
-        for row in 0..n {
-            for col in 0..n {
-                if let Some(v) = f.view_of_pixel(col, row) {
-                    let i = row * n + col;
-                    m.s0[i] = 1.0 + v.z as f32 / 3.0;
-                    m.s1[i] = -(v.x as f32) * 1e-7;
-                    m.s2[i] = v.y as f32 * 12345.678;
-                    m.dop[i] = (v.x * v.y) as f32;
-                    m.aop[i] = -std::f32::consts::FRAC_PI_2;
-                }
-            }
-        }
-        m
+        SkyMap::from_views(n, |_, _, v| {
+            [
+                1.0 + v.z as f32 / 3.0,
+                -(v.x as f32) * 1e-7,
+                v.y as f32 * 12345.678,
+                (v.x * v.y) as f32,
+                -std::f32::consts::FRAC_PI_2,
+            ]
+        })
     }
 
     #[test]

@@ -265,34 +265,25 @@ mod tests {
     /// A map of `n` px: smooth values inside the horizon, NaN outside; or, if `full`, random finite
     /// samples everywhere (blocks that do not compress, so they are stored raw).
     fn map(n: usize, full: bool) -> SkyMap {
-        let f = crate::fisheye::Fisheye::new(n);
-        let mut m = SkyMap {
-            size_px: n,
-            s0: vec![f32::NAN; n * n],
-            s1: vec![f32::NAN; n * n],
-            s2: vec![f32::NAN; n * n],
-            dop: vec![f32::NAN; n * n],
-            aop: vec![f32::NAN; n * n],
-        };
-        let mut x = 7u64;
-        let mut noise = move || {
-            x = x.wrapping_mul(6_364_136_223_846_793_005).wrapping_add(1_442_695_040_888_963_407);
-            // Random sign and mantissa, exponent in 2^-64..2^63: finite, incompressible.
-            f32::from_bits(((x >> 32) as u32 & 0xbfff_ffff) | 0x2000_0000)
-        };
-        for row in 0..n {
-            for col in 0..n {
-                let i = row * n + col;
-                if full {
-                    for ch in [&mut m.s0, &mut m.s1, &mut m.s2, &mut m.dop, &mut m.aop] {
-                        ch[i] = noise();
-                    }
-                } else if let Some(v) = f.view_of_pixel(col, row) {
-                    m.s0[i] = 1.0 + v.z as f32 / 3.0;
-                    m.s1[i] = -(v.x as f32) * 1e-7;
-                    m.s2[i] = v.y as f32 * 12345.678;
-                    m.dop[i] = (v.x * v.y) as f32;
-                    m.aop[i] = if row % 3 == 0 { -0.0 } else { f32::INFINITY };
+        let mut m = SkyMap::from_views(n, |_, row, v| {
+            [
+                1.0 + v.z as f32 / 3.0,
+                -(v.x as f32) * 1e-7,
+                v.y as f32 * 12345.678,
+                (v.x * v.y) as f32,
+                if row % 3 == 0 { -0.0 } else { f32::INFINITY },
+            ]
+        });
+        if full {
+            let mut x = 7u64;
+            let mut noise = move || {
+                x = x.wrapping_mul(6_364_136_223_846_793_005).wrapping_add(1_442_695_040_888_963_407);
+                // Random sign and mantissa, exponent in 2^-64..2^63: finite, incompressible.
+                f32::from_bits(((x >> 32) as u32 & 0xbfff_ffff) | 0x2000_0000)
+            };
+            for i in 0..n * n {
+                for ch in [&mut m.s0, &mut m.s1, &mut m.s2, &mut m.dop, &mut m.aop] {
+                    ch[i] = noise();
                 }
             }
         }

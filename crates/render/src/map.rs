@@ -225,6 +225,33 @@ pub(crate) fn render_with(
     SkyMap { size_px: n, s0, s1, s2, dop, aop }
 }
 
+/// Test maps for the encoders and previews.
+#[cfg(test)]
+impl SkyMap {
+    /// A map of `n` px whose pixels above the horizon get the five channels `f(col, row, view)`
+    /// (S0, S1, S2, DoP, AoP); NaN below the horizon, as [`render_sky_map`] leaves them.
+    pub(crate) fn from_views(n: usize, mut f: impl FnMut(usize, usize, DVec3) -> [f32; 5]) -> Self {
+        let fisheye = Fisheye::new(n);
+        let mut m = SkyMap {
+            size_px: n,
+            s0: vec![f32::NAN; n * n],
+            s1: vec![f32::NAN; n * n],
+            s2: vec![f32::NAN; n * n],
+            dop: vec![f32::NAN; n * n],
+            aop: vec![f32::NAN; n * n],
+        };
+        for row in 0..n {
+            for col in 0..n {
+                if let Some(v) = fisheye.view_of_pixel(col, row) {
+                    let i = row * n + col;
+                    [m.s0[i], m.s1[i], m.s2[i], m.dop[i], m.aop[i]] = f(col, row, v);
+                }
+            }
+        }
+        m
+    }
+}
+
 #[cfg(test)]
 #[path = "map_tests.rs"]
 mod tests;

@@ -141,27 +141,10 @@ mod tests {
     use crate::map::dop_aop;
 
     fn map(n: usize) -> SkyMap {
-        let f = Fisheye::new(n);
-        let mut m = SkyMap {
-            size_px: n,
-            s0: vec![f32::NAN; n * n],
-            s1: vec![f32::NAN; n * n],
-            s2: vec![f32::NAN; n * n],
-            dop: vec![f32::NAN; n * n],
-            aop: vec![f32::NAN; n * n],
-        };
-        for row in 0..n {
-            for col in 0..n {
-                if let Some(v) = f.view_of_pixel(col, row) {
-                    let i = row * n + col;
-                    let (d, a) = dop_aop(glam::DVec4::new(1.0 + v.z, 0.5 * v.x, 0.5 * v.y, 0.0));
-                    m.s0[i] = (1.0 + v.z) as f32;
-                    m.dop[i] = d as f32;
-                    m.aop[i] = a as f32;
-                }
-            }
-        }
-        m
+        SkyMap::from_views(n, |_, _, v| {
+            let (d, a) = dop_aop(glam::DVec4::new(1.0 + v.z, 0.5 * v.x, 0.5 * v.y, 0.0));
+            [(1.0 + v.z) as f32, f32::NAN, f32::NAN, d as f32, a as f32]
+        })
     }
 
     #[test]

@@ -57,31 +57,9 @@ mod tests {
 
     #[test]
     fn products_are_the_single_encoders_output_in_a_fixed_order() {
-        let field_map = {
-            let n = 40;
-            let f = crate::fisheye::Fisheye::new(n);
-            let mut m = SkyMap {
-                size_px: n,
-                s0: vec![f32::NAN; n * n],
-                s1: vec![f32::NAN; n * n],
-                s2: vec![f32::NAN; n * n],
-                dop: vec![f32::NAN; n * n],
-                aop: vec![f32::NAN; n * n],
-            };
-            for row in 0..n {
-                for col in 0..n {
-                    if let Some(v) = f.view_of_pixel(col, row) {
-                        let i = row * n + col;
-                        m.s0[i] = (1.0 + v.z) as f32;
-                        m.s1[i] = v.x as f32;
-                        m.s2[i] = v.y as f32;
-                        m.dop[i] = (v.x * v.x) as f32;
-                        m.aop[i] = (0.5 * v.y.atan2(v.x)) as f32;
-                    }
-                }
-            }
-            m
-        };
+        let field_map = SkyMap::from_views(40, |_, _, v| {
+            [(1.0 + v.z) as f32, v.x as f32, v.y as f32, (v.x * v.x) as f32, (0.5 * v.y.atan2(v.x)) as f32]
+        });
         let header = MapHeader { model: "test".into(), ..MapHeader::default() };
         let files = encode_products(&field_map, &header).unwrap();
         let names: Vec<&str> = files.iter().map(|f| f.0).collect();
