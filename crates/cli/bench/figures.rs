@@ -152,24 +152,37 @@ thread_local! {
     static SKY_OUT: std::cell::RefCell<StokesBatch> = std::cell::RefCell::new(StokesBatch::default());
 }
 
-/// Directions per second of `field` through `eval_batch` over rayon, in batches of
-/// [`sky_batch`] directions.
-pub fn sky_rate(plan: &Plan, field: &dyn LightField, pool: &[DVec3]) -> Measured {
-    let batch = sky_batch(field.bands().len());
+/// Directions per second of `eval(directions)` over rayon, cycling through `pool` in batches of
+/// `batch` directions; `eval` returns one output value (kept so that the work is not optimised
+/// away).
+fn batched_rate(
+    plan: &Plan,
+    pool: &[DVec3],
+    batch: usize,
+    eval: &(dyn Fn(&[DVec3]) -> f64 + Sync),
+) -> Measured {
     let pool_batches = pool.len() / batch;
     plan.rate(4, u64::MAX, |n_batches| {
         (0..n_batches as usize)
             .into_par_iter()
             .map(|b| {
                 let start = (b % pool_batches) * batch;
-                SKY_OUT.with_borrow_mut(|out| {
-                    field.eval_batch(0.0, &pool[start..start + batch], out);
-                    out.s.first().map_or(0.0, |s| s.x)
-                })
+                eval(&pool[start..start + batch])
             })
             .sum::<f64>()
     })
     .scaled(batch as f64)
+}
+
+/// Directions per second of `field` through `eval_batch` over rayon, in batches of
+/// [`sky_batch`] directions.
+pub fn sky_rate(plan: &Plan, field: &dyn LightField, pool: &[DVec3]) -> Measured {
+    batched_rate(plan, pool, sky_batch(field.bands().len()), &|views| {
+        SKY_OUT.with_borrow_mut(|out| {
+            field.eval_batch(0.0, views, out);
+            out.s.first().map_or(0.0, |s| s.x)
+        })
+    })
 }
 
 thread_local! {
@@ -184,20 +197,12 @@ pub fn sky_weighted_rate(plan: &Plan, field: &dyn LightField, pool: &[DVec3]) ->
     let nb = field.bands().len();
     let w_s0: Vec<f64> = (0..nb).map(|b| 1.0 + 0.01 * b as f64).collect();
     let w_pol: Vec<f64> = (0..nb).map(|b| 0.5 - 0.001 * b as f64).collect();
-    let pool_batches = pool.len() / SKY_BATCH;
-    plan.rate(4, u64::MAX, |n_batches| {
-        (0..n_batches as usize)
-            .into_par_iter()
-            .map(|b| {
-                let start = (b % pool_batches) * SKY_BATCH;
-                SKY_WEIGHTED_OUT.with_borrow_mut(|out| {
-                    field.eval_batch_weighted(0.0, &pool[start..start + SKY_BATCH], &w_s0, &w_pol, out);
-                    out.s0.first().copied().unwrap_or(0.0)
-                })
-            })
-            .sum::<f64>()
+    batched_rate(plan, pool, SKY_BATCH, &|views| {
+        SKY_WEIGHTED_OUT.with_borrow_mut(|out| {
+            field.eval_batch_weighted(0.0, views, &w_s0, &w_pol, out);
+            out.s0.first().copied().unwrap_or(0.0)
+        })
     })
-    .scaled(SKY_BATCH as f64)
 }
 
 /// The sky figures (Rayleigh 1 and 55 bands, Berry 1 band, clouds over Rayleigh 1 band; with
