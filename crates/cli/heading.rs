@@ -45,6 +45,7 @@ use skypol_nav::navigate::{NavConfig, Navigator, Observation};
 use skypol_solver::{Method, PolOpUnit};
 
 use crate::errors::bad_input;
+use crate::run::num_or_dash;
 use crate::samples_arg::{ReaderArgs, bad_rows_note, nominal_units};
 use crate::site_arg::{BLOCK_ROWS, SiteArgs, SiteTime, row_unix_s, sun_track};
 
@@ -360,8 +361,13 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         );
         if let Some(s) = heading_stats {
             eprintln!(
-                "heading error (deg, estimate - truth, wrapped to [-180, 180)): max |e| {:.4}, p95 {:.3}, mean {:.4}, std {:.4} over {} samples ({} without a heading)",
-                s.max_abs, s.p95_abs, s.mean, s.std, s.n, s.n_missing
+                "heading error (deg, estimate - truth, wrapped to [-180, 180)): max |e| {}, p95 {}, mean {}, std {} over {} samples ({} without a heading)",
+                num_or_dash(s.max_abs, 0, 4),
+                num_or_dash(s.p95_abs, 0, 3),
+                num_or_dash(s.mean, 0, 4),
+                num_or_dash(s.std, 0, 4),
+                s.n,
+                s.n_missing
             );
         }
     }

@@ -280,6 +280,12 @@ pub(crate) fn interrupted(e: RunError, bars: &Bars, out: &Path, sweep: bool, ver
     map_run_error(e)
 }
 
+/// `x` with `decimals` decimals, right-aligned in `width` characters, or `-` there when it is not
+/// a finite number: a statistic over no usable row (NaN), printed as `report.md` prints it.
+pub(crate) fn num_or_dash(x: f64, width: usize, decimals: usize) -> String {
+    if x.is_finite() { format!("{x:>width$.decimals$}") } else { format!("{:>width$}", "-") }
+}
+
 /// The end-of-run summary: the warning first when there is one, then per method the usable
 /// rows, heading and phi error figures over the usable rows and the flag counts, then where the
 /// files are.
@@ -305,15 +311,15 @@ fn one_screen_summary(s: &skypol_sim::report::RunSummary, out: &std::path::Path,
     for m in &s.methods {
         let (h, p) = (&m.heading_err_deg, &m.phi_err_deg);
         t.push_str(&format!(
-            "{:<16} {:>6} ({:>5.1} %) | {:>15.3} {:>6.3} {:>6.3} | {:>16.3} {:>6.3} | {:>10} | {}\n",
+            "{:<16} {:>6} ({:>5.1} %) | {} {} {} | {} {} | {:>10} | {}\n",
             format!("{}{}", m.method, if m.calibrated { " (cal)" } else { "" }),
             m.n_usable,
             100.0 * m.usable_fraction,
-            h.rms,
-            h.p95_abs,
-            h.max_abs,
-            p.rms,
-            p.max_abs,
+            num_or_dash(h.rms, 15, 3),
+            num_or_dash(h.p95_abs, 6, 3),
+            num_or_dash(h.max_abs, 6, 3),
+            num_or_dash(p.rms, 16, 3),
+            num_or_dash(p.max_abs, 6, 3),
             m.n_wrong_alternative,
             m.flag_list()
         ));
@@ -324,4 +330,67 @@ fn one_screen_summary(s: &skypol_sim::report::RunSummary, out: &std::path::Path,
     }
     t.push_str(&format!("report: {}", out.join("report.md").display()));
     t
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use skypol_nav::ErrorStats;
+    use skypol_sim::report::{MethodSummary, RunSummary, report_markdown};
+
+    fn stats(n: usize, x: f64) -> ErrorStats {
+        ErrorStats { n, n_missing: 10 - n, max_abs: x, p95_abs: x, mean: x, std: x, rms: x }
+    }
+
+    fn method(name: &str, n_usable: usize, s: ErrorStats) -> MethodSummary {
+        MethodSummary {
+            method: name.into(),
+            calibrated: false,
+            n_rows: 10,
+            n_usable,
+            usable_fraction: n_usable as f64 / 10.0,
+            solve_flags: Vec::new(),
+            heading_flags: vec![("sun_down".into(), 10 - n_usable)],
+            n_wrong_alternative: 0,
+            phi_err_deg: s,
+            heading_err_deg: s,
+            n_ambiguous: 0,
+            n_weak: 0,
+        }
+    }
+
+    /// A method without a usable row has NaN statistics (`ErrorStats` of no value): the terminal
+    /// table shows `-` there, as `report.md` does, in the columns of the other rows.
+    #[test]
+    fn statistics_over_no_usable_row_print_a_dash_in_the_terminal_as_in_the_report() {
+        assert_eq!(num_or_dash(f64::NAN, 6, 3), "     -");
+        assert_eq!(num_or_dash(f64::INFINITY, 0, 4), "-");
+        assert_eq!(num_or_dash(1.23456, 6, 3), " 1.235");
+        assert_eq!(num_or_dash(-0.5, 0, 4), "-0.5000");
+        let s = RunSummary {
+            title: "t".into(),
+            scenario_source: "s".into(),
+            seed: 1,
+            n_samples: 10,
+            warning: String::new(),
+            methods: vec![method("ls", 10, stats(10, 1.5)), method("zhao", 0, stats(0, f64::NAN))],
+            sample_flags: Vec::new(),
+            calibration: String::new(),
+            files: Vec::new(),
+        };
+        let text = one_screen_summary(&s, Path::new("out"), 0.1);
+        assert!(!text.contains("NaN"), "{text}");
+        let row = |m: &str| text.lines().find(|l| l.starts_with(m)).unwrap_or_else(|| panic!("{text}"));
+        let (good, empty) = (row("ls "), row("zhao "));
+        assert!(good.contains("1.500") && !empty.contains("1.500"), "{text}");
+        // Five statistics, each a `-` at the right edge of its column.
+        assert_eq!(empty.split_whitespace().filter(|w| *w == "-").count(), 5, "{empty}");
+        let bars = |l: &str| l.match_indices('|').map(|(i, _)| i).collect::<Vec<_>>();
+        assert_eq!(bars(good), bars(empty), "{text}");
+        for (g, e) in good.split('|').zip(empty.split('|')).skip(1).take(2) {
+            assert_eq!(g.len(), e.len());
+            assert!(e.trim_end().ends_with('-'), "{e:?}");
+        }
+        assert!(report_markdown(&s).contains("| zhao | 0 | 10 | - | - | - | - | - |"));
+    }
 }

@@ -34,6 +34,7 @@ use skypol_polar::wrap_signed_quarter_turn_rad;
 use skypol_solver::{LsSolver, Method, PolOpUnit, Solution, SolveFlags, evenly_spaced_units};
 
 use crate::errors::bad_input;
+use crate::run::num_or_dash;
 use crate::samples_arg::{ReaderArgs, bad_rows_note, nominal_units};
 
 /// Arguments of `skypol solve`.
@@ -299,8 +300,12 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         );
         if let Some(s) = stats {
             eprintln!(
-                "phi error (deg, wrapped to [-90, 90)): max |e| {:.4}, mean {:.4}, std {:.4} over {} samples ({} without an angle)",
-                s.max_abs, s.mean, s.std, s.n, s.n_missing
+                "phi error (deg, wrapped to [-90, 90)): max |e| {}, mean {}, std {} over {} samples ({} without an angle)",
+                num_or_dash(s.max_abs, 0, 4),
+                num_or_dash(s.mean, 0, 4),
+                num_or_dash(s.std, 0, 4),
+                s.n,
+                s.n_missing
             );
         }
     }

@@ -92,8 +92,8 @@ pub enum DatasetError {
 #[derive(Clone, Debug, PartialEq)]
 pub struct DatasetSummary {
     /// The samples file: `samples.csv`, or `samples.parquet` when [`DatasetSummary::format`] is
-    /// [`SamplesFormat::Parquet`] (the name is historical).
-    pub samples_csv: PathBuf,
+    /// [`SamplesFormat::Parquet`] (the manifest names it as `samples_file`).
+    pub samples_path: PathBuf,
     /// The samples file's format.
     pub format: SamplesFormat,
     /// The manifest.
@@ -492,7 +492,7 @@ impl DatasetWriter {
         let text = serde_json::to_string_pretty(&m).unwrap_or_default() + "\n";
         write_atomic(&manifest_json, text.as_bytes()).map_err(io_err(&manifest_json))?;
         Ok(DatasetSummary {
-            samples_csv: samples_path,
+            samples_path,
             format,
             manifest_json,
             n_samples,

@@ -97,7 +97,7 @@ fn bytes_do_not_depend_on_the_thread_count() {
                 )
             })
             .unwrap();
-        assert_eq!(s.samples_csv, dir.path().join("samples.parquet"));
+        assert_eq!(s.samples_path, dir.path().join("samples.parquet"));
         assert_eq!(s.n_samples, prep.sampling.n_samples);
         let m: serde_json::Value =
             serde_json::from_str(&std::fs::read_to_string(&s.manifest_json).unwrap()).unwrap();
@@ -107,7 +107,7 @@ fn bytes_do_not_depend_on_the_thread_count() {
         );
         // No temporary file left, no CSV written.
         assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 2);
-        std::fs::read(&s.samples_csv).unwrap()
+        std::fs::read(&s.samples_path).unwrap()
     };
     let one = write(1);
     assert!(one == write(3), "1 and 3 threads differ");

@@ -195,7 +195,7 @@ fn dataset_files_are_complete_and_night_is_flagged() {
     .unwrap();
     assert_eq!(done.load(std::sync::atomic::Ordering::Relaxed), 50);
     assert_eq!((s.n_samples, s.n_flagged), (50, 50));
-    let csv = std::fs::read_to_string(&s.samples_csv).unwrap();
+    let csv = std::fs::read_to_string(&s.samples_path).unwrap();
     let mut rdr = csv::Reader::from_reader(csv.as_bytes());
     let h = rdr.headers().unwrap().clone();
     for name in

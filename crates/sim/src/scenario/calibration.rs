@@ -64,13 +64,36 @@ pub struct CalibrationConfig {
     /// Under the sky (`source = "sky"`): `model` adds the drift of the reference e-vector (the
     /// SPA sun of each epoch) to the rotations; `ignore` leaves it out, as a fit that does not
     /// know the site and time would (the run then warns when the drift moves an installation
-    /// error by more than its standard error). Not written to manifests when `model`.
-    #[serde(skip_serializing_if = "is_model")]
+    /// error by more than its standard error). Left out of serialisations when `model` (so that
+    /// manifests and [`crate::sweep::scenario_hash`] stay those of the scenarios written before
+    /// the key existed), except inside [`with_every_key`] (`skypol check`).
+    #[serde(skip_serializing_if = "is_omitted_model")]
     pub sky_drift: String,
 }
 
-fn is_model(s: &str) -> bool {
-    s == "model"
+thread_local! {
+    /// True while [`with_every_key`] runs on this thread.
+    static EVERY_KEY: std::cell::Cell<bool> = const { std::cell::Cell::new(false) };
+}
+
+/// Whether `sky_drift` is left out: at its default `model`, outside [`with_every_key`].
+fn is_omitted_model(s: &str) -> bool {
+    s == "model" && !EVERY_KEY.with(std::cell::Cell::get)
+}
+
+/// Runs `f` (a serialisation of a scenario on this thread) with every key written,
+/// `calibration.sky_drift` at its default included: the resolved scenario `skypol check` prints.
+/// Outside it, `sky_drift = "model"` is left out of serialisations (manifests, the scenario hash).
+pub fn with_every_key<T>(f: impl FnOnce() -> T) -> T {
+    /// Restores the previous state when `f` returns or panics.
+    struct Restore(bool);
+    impl Drop for Restore {
+        fn drop(&mut self) {
+            EVERY_KEY.with(|c| c.set(self.0));
+        }
+    }
+    let _restore = Restore(EVERY_KEY.with(|c| c.replace(true)));
+    f()
 }
 
 impl Default for CalibrationConfig {
@@ -340,6 +363,31 @@ mod tests {
         // LCD keys are not checked when the source is the sky
         let c = CalibrationConfig { source: "sky".into(), lcd_dop: 7.0, ..Default::default() };
         assert!(c.validate("x.toml").is_ok());
+    }
+
+    /// `sky_drift` at its default is left out of serialisations (manifests stay as they were
+    /// before the key), but written inside `with_every_key`; a value other than the default is
+    /// always written; both read back to the same section.
+    #[test]
+    fn sky_drift_is_written_at_its_default_only_with_every_key() {
+        let def = CalibrationConfig::default();
+        let plain = toml::to_string(&def).unwrap();
+        assert!(!plain.contains("sky_drift"), "{plain}");
+        let every = with_every_key(|| toml::to_string(&def)).unwrap();
+        assert!(every.lines().any(|l| l == "sky_drift = \"model\""), "{every}");
+        assert_eq!(
+            every.lines().filter(|l| !l.starts_with("sky_drift")).collect::<Vec<_>>(),
+            plain.lines().collect::<Vec<_>>()
+        );
+        assert_eq!(toml::from_str::<CalibrationConfig>(&every).unwrap(), def);
+        assert!(!toml::to_string(&def).unwrap().contains("sky_drift"), "the flag is reset afterwards");
+        let ignore = CalibrationConfig { sky_drift: "ignore".into(), ..Default::default() };
+        assert!(toml::to_string(&ignore).unwrap().contains("sky_drift = \"ignore\""));
+        let nested =
+            with_every_key(|| with_every_key(|| 1) + usize::from(EVERY_KEY.with(std::cell::Cell::get)));
+        assert_eq!(nested, 2, "a nested call leaves the outer one's state");
+        assert!(std::panic::catch_unwind(|| with_every_key(|| panic!("inside"))).is_err());
+        assert!(!EVERY_KEY.with(std::cell::Cell::get), "reset after a panic too");
     }
 
     #[test]
