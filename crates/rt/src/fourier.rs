@@ -30,15 +30,28 @@
 //! k = cos (i, j both in {I,Q} or both in {U,V}),  -sin (i in {I,Q}, j in {U,V}),  +sin (i in {U,V}, j in {I,Q})
 //! ```
 //!
-//! (from `int cos m(p+D) cos mp dp = pi cos mD` etc.). `Z(D)` is a trigonometric polynomial of
-//! degree L (the order of the Greek expansion; Hovenier et al. 2004 sec. 5.2), so the
-//! trapezoidal rule with `M > L + m` points is exact. A beam `F0 delta(mu' + mu0) delta(phi')`
+//! (from `int cos m(p+D) cos mp dp = pi cos mD` etc.). A beam `F0 delta(mu' + mu0) delta(phi')`
 //! has Fourier weights `F0 eps_m / (2 pi)` in this basis (`eps_0 = 1`, `eps_m = 2`).
+//!
+//! # How the solver computes them
+//!
+//! By the addition theorem of the generalized spherical functions (de Haan, Bosma & Hovenier
+//! 1987, A&A 183:371, eqs. 66-72; stated in this frame in the solver's `kernels` module):
+//! `Z_m(mu, mu') = 2 pi sum_{l=m}^{L} A^m_l(mu) S_l A^m_l(mu')`, a sum of products of Wigner
+//! functions at the two cosines that are computed once per node set.
+//!
+//! The functions here are the reference it is tested against (tests only): `Z(D)` is a
+//! trigonometric polynomial of degree L (the order of the Greek expansion; Hovenier et al.
+//! 2004 sec. 5.2), so the trapezoidal rule with `M > L + m` points of the phase matrix rotated
+//! into the meridian bases by dot products of 3-D vectors is exact.
 
+#[cfg(test)]
 use crate::gsf::wigner_d;
+#[cfg(test)]
 use crate::phase::GreekCoefficients;
 
 /// Evaluates `[a1, a2, a3, a4, b1, b2]` from Greek coefficients without allocating per call.
+#[cfg(test)]
 pub(crate) struct PhaseEvaluator<'a> {
     c: &'a GreekCoefficients,
     d00: Vec<f64>,
@@ -47,6 +60,7 @@ pub(crate) struct PhaseEvaluator<'a> {
     d02: Vec<f64>,
 }
 
+#[cfg(test)]
 impl<'a> PhaseEvaluator<'a> {
     pub fn new(c: &'a GreekCoefficients) -> Self {
         let n = c.lmax() + 1;
@@ -73,20 +87,24 @@ impl<'a> PhaseEvaluator<'a> {
     }
 }
 
+#[cfg(test)]
 fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
     [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
 }
 
+#[cfg(test)]
 fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
     a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
 }
 
+#[cfg(test)]
 /// Direction, meridian basis vectors e_t and e_phi of a ray (mu, phi).
 fn ray(mu: f64, cos_phi: f64, sin_phi: f64) -> ([f64; 3], [f64; 3], [f64; 3]) {
     let s = (1.0 - mu * mu).max(0.0).sqrt();
     ([s * cos_phi, s * sin_phi, mu], [mu * cos_phi, mu * sin_phi, -s], [-sin_phi, cos_phi, 0.0])
 }
 
+#[cfg(test)]
 /// The 4x4 phase matrix `Z(mu_out, mu_in, D)` in meridian bases (module docs), row-major.
 pub(crate) fn phase_matrix_meridian(
     ev: &mut PhaseEvaluator<'_>,
@@ -131,6 +149,7 @@ pub(crate) fn phase_matrix_meridian(
     mul(&l2, &mul(&f, &l1))
 }
 
+#[cfg(test)]
 /// Fourier components `Z_m(mu_out, mu_in)` for m = 0..=m_max (module docs), each 4x4,
 /// by the trapezoidal rule with `n_az` points (exact for n_az > L + m_max).
 pub(crate) fn fourier_components(
@@ -164,6 +183,7 @@ pub(crate) fn fourier_components(
     }
 }
 
+#[cfg(test)]
 /// Number of azimuth points that integrates `Z(D) cos(mD)` exactly for m <= m_max.
 pub(crate) fn azimuth_points(lmax: usize, m_max: usize) -> usize {
     (lmax + m_max + 2).max(8)

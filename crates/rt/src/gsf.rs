@@ -64,7 +64,7 @@ pub fn wigner_d(m: i32, n: i32, lmax: usize, x: f64, out: &mut [f64]) {
 }
 
 /// `d^{s_min}_{mn}(theta)`, Mishchenko et al. 2002 eq. B.24, in logarithms.
-fn start_value(m: i32, n: i32, x: f64) -> f64 {
+pub(crate) fn start_value(m: i32, n: i32, x: f64) -> f64 {
     let smin = m.unsigned_abs().max(n.unsigned_abs());
     let p = (m - n).unsigned_abs(); // exponent of sin(theta/2)
     let q = (m + n).unsigned_abs(); // exponent of cos(theta/2); p + q = 2 smin

@@ -52,6 +52,7 @@ pub mod cloud;
 mod error;
 pub mod fourier;
 pub mod gsf;
+mod gsf_nodes;
 mod layer;
 mod matrix;
 pub mod mie;

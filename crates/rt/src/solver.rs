@@ -4,10 +4,11 @@
 use crate::adding::{StackLayer, solve_stack};
 use crate::chapman::{Shell, beam_attenuation};
 use crate::error::RtError;
+use crate::gsf_nodes::NodeFunctions;
 use crate::layer::{BeamKernels, LayerOps, Nodes, TermKernels, homogeneous_layer};
 use crate::phase::{GreekCoefficients, delta_m_scaling};
 use crate::quadrature::half_range_gauss;
-use kernels::{add_kernels, beam_kernels, phase_kernels, zero_kernels};
+use kernels::{add_kernels, beam_kernels, node_functions, phase_kernels, zero_kernels};
 use std::f64::consts::PI;
 
 #[path = "kernels.rs"]
@@ -186,6 +187,8 @@ pub struct RtSolver {
     fractions: Vec<f64>,
     nodes: Nodes,
     m_max: usize,
+    /// the generalized spherical functions at the nodes (for the phase and beam kernels)
+    gsf: NodeFunctions,
     kernels: Vec<Vec<TermKernels>>,
 }
 
@@ -199,9 +202,10 @@ impl RtSolver {
         user_mu: &[f64],
     ) -> Result<Self, RtError> {
         let (truncated, fractions, nodes, m_max) = prepare(&settings, phases, user_mu)?;
+        let gsf = node_functions(&nodes, m_max, m_max);
         let kernels =
-            truncated.iter().map(|p| phase_kernels(p, &nodes, m_max, settings.polarization)).collect();
-        Ok(Self { settings, phases: truncated, fractions, nodes, m_max, kernels })
+            truncated.iter().map(|p| phase_kernels(p, &gsf, &nodes, m_max, settings.polarization)).collect();
+        Ok(Self { settings, phases: truncated, fractions, nodes, m_max, gsf, kernels })
     }
 
     /// [`Self::new`] for phase matrices that are mixtures of a few components:
@@ -255,14 +259,15 @@ impl RtSolver {
                 beta2: t(&c.beta2),
             }
         };
-        let mut comp_k: Vec<Option<Vec<TermKernels>>> = vec![None; components.len()];
-        for mixture in mixtures {
-            for &(_, i) in mixture {
-                if comp_k[i].is_none() {
-                    comp_k[i] = Some(phase_kernels(&cut(&components[i]), &nodes, m_max, pol));
-                }
-            }
-        }
+        let cuts: Vec<Option<GreekCoefficients>> = {
+            let mut used = vec![false; components.len()];
+            mixtures.iter().flatten().for_each(|&(_, i)| used[i] = true);
+            components.iter().zip(used).map(|(c, u)| u.then(|| cut(c))).collect()
+        };
+        let lmax = cuts.iter().flatten().map(GreekCoefficients::lmax).fold(m_max.max(n_keep - 1), usize::max);
+        let gsf = node_functions(&nodes, lmax, m_max);
+        let comp_k: Vec<Option<Vec<TermKernels>>> =
+            cuts.iter().map(|c| c.as_ref().map(|c| phase_kernels(c, &gsf, &nodes, m_max, pol))).collect();
         let peak_k = if fractions.iter().any(|&f| f != 0.0) {
             let p: Vec<f64> = (0..n_keep).map(|l| 2.0 * l as f64 + 1.0).collect();
             let z = vec![0.0; n_keep];
@@ -274,7 +279,7 @@ impl RtSolver {
                 beta1: z.clone(),
                 beta2: z,
             };
-            Some(phase_kernels(&peak, &nodes, m_max, pol))
+            Some(phase_kernels(&peak, &gsf, &nodes, m_max, pol))
         } else {
             None
         };
@@ -296,7 +301,7 @@ impl RtSolver {
             }
             kernels.push(sum);
         }
-        Ok(Self { settings, phases: truncated, fractions, nodes, m_max, kernels })
+        Ok(Self { settings, phases: truncated, fractions, nodes, m_max, gsf, kernels })
     }
 
     /// The user cosines.
@@ -341,7 +346,7 @@ impl RtSolver {
         use rayon::prelude::*;
         self.phases
             .par_iter()
-            .map(|p| beam_kernels(p, &self.nodes, mu0, self.m_max, self.settings.polarization))
+            .map(|p| beam_kernels(p, &self.gsf, &self.nodes, mu0, self.m_max, self.settings.polarization))
             .collect()
     }
 
