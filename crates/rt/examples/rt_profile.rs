@@ -1,19 +1,26 @@
 //! Profiling harness for the radiative-transfer solver: the 8-band molecular solution of the
 //! `rt` bench (N = 8, 8 layers, 64 exact view zeniths, pseudo-spherical, sun zenith 60 deg,
-//! albedo 0.2), one band after the other on one thread, repeated.
+//! albedo 0.2), one band after the other on one thread, repeated; and the particle sky of
+//! issue 14's benchmark (`particles`): the OPAC continental aerosol at AOD 0.4 (550 nm,
+//! Angstrom law from the Mie extinction) on the same 8 bands and 8 layers, a solver per band by
+//! `RtSolver::new_mixed` as the sky crate builds them, then one solution per band, the bands in
+//! parallel (rayon's pool); Mie is computed once before the clock starts.
 //!
 //! ```text
 //! rt_profile solve REPS [N]     # REPS x 8 band solutions (solver built once)
 //! rt_profile new REPS [N]       # REPS x RtSolver::new (phase kernels)
+//! rt_profile particles REPS [N] # REPS x (8 particle solvers + 8 solutions); prints the times
 //! cargo build --release -p skypol-rt --example rt_profile
 //! valgrind --tool=callgrind --toggle-collect='*RtSolver*solve*' target/release/examples/rt_profile solve 2
 //! # Ir per 8-band solution = Collected / REPS (valgrind hides AVX-512: this is the AVX2 build)
 //! /usr/bin/time -f %U target/release/examples/rt_profile solve 50   # CPU s / REPS
 //! ```
-use skypol_rt::atmosphere::molecular_layers;
+use skypol_rt::aerosol::{AerosolMixture, ParticleOptics, band_optical_depth};
+use skypol_rt::atmosphere::{Particles, Profile, mixed_layers, molecular_layers};
 use skypol_rt::{
     BeamGeometry, GreekCoefficients, Layer, Polarization, RadianceTable, RtSolver, SolverSettings,
 };
+use std::time::Instant;
 
 /// Sea-level Rayleigh optical depths at 400, 450, ..., 750 nm (as the `rt` bench).
 const TAU: [f64; 8] = [0.3588, 0.2213, 0.1434, 0.0973, 0.0684, 0.0495, 0.0367, 0.0278];
@@ -37,6 +44,51 @@ fn main() {
     let mut acc = 0.0;
     let mut hash = 0u64;
     match mode {
+        "particles" => {
+            let mix = AerosolMixture::preset("continental").expect("preset");
+            let wl: Vec<f64> = (0..8).map(|k| 400.0 + 50.0 * k as f64).collect();
+            let optics: Vec<ParticleOptics> = wl.iter().map(|&l| mix.optics(l).expect("mie")).collect();
+            let at_550 = mix.optics(550.0).expect("mie");
+            let (mut t_new, mut t_solve) = (0.0, 0.0);
+            for _ in 0..reps {
+                use rayon::prelude::*;
+                let t0 = Instant::now();
+                let built: Vec<(RtSolver, Vec<Layer>)> = (0..8)
+                    .into_par_iter()
+                    .map(|b| {
+                        let parts = [Particles {
+                            optics: &optics[b],
+                            optical_depth: band_optical_depth(0.4, None, &optics[b], &at_550),
+                            profile: Profile::Exponential { scale_height_m: mix.scale_height_m },
+                        }];
+                        let atm = mixed_layers(TAU[b], &g, 8, 0.0, &parts);
+                        let s = RtSolver::new_mixed(settings.clone(), &atm.components, &atm.mixtures, &grid)
+                            .expect("solver");
+                        (s, atm.layers)
+                    })
+                    .collect();
+                let t1 = Instant::now();
+                let sols: Vec<_> =
+                    built.par_iter().map(|(s, l)| s.solve(l, 0.2, mu0, 1.0).expect("solve")).collect();
+                let t2 = Instant::now();
+                t_new += (t1 - t0).as_secs_f64();
+                t_solve += (t2 - t1).as_secs_f64();
+                for sol in &sols {
+                    for t in &sol.terms {
+                        for v in t.down_ground.iter().chain(&t.up_toa) {
+                            hash = hash.rotate_left(5) ^ v.to_bits();
+                        }
+                    }
+                    acc += sol.terms[0].down_ground[0];
+                }
+            }
+            let r = reps as f64;
+            println!(
+                "N = {n}: solvers {:.1} ms, solutions {:.1} ms (wall, per 8 bands)",
+                1e3 * t_new / r,
+                1e3 * t_solve / r
+            );
+        }
         "new" => {
             for _ in 0..reps {
                 let s = RtSolver::new(settings.clone(), std::slice::from_ref(&g), &grid).expect("solver");

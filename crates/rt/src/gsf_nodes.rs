@@ -65,21 +65,25 @@ impl Recurrence {
         Self { m, n, smin, a, b, c }
     }
 
-    /// `out[l - l0] = d^l_{mn}(x)` for `l = l0..=lmax` (`l0 <= smin`; zero below smin).
-    fn eval(&self, x: f64, l0: usize, out: &mut [f64]) {
-        let x = x.clamp(-1.0, 1.0);
-        out.fill(0.0);
-        let lmax = l0 + out.len() - 1;
-        if self.smin > lmax {
+    /// `block[i * k + (l - l0)] = d^l_{mn}(x[i])` for `l = l0..l0 + k` (`l0 <= smin`; zero below
+    /// smin). The nodes are the inner loop, so their recurrences overlap in the pipeline.
+    fn eval(&self, x: &[f64], l0: usize, k: usize, block: &mut [f64]) {
+        block.fill(0.0);
+        if self.smin >= l0 + k {
             return;
         }
-        let o = &mut out[self.smin - l0..];
-        o[0] = start_value(self.m, self.n, x);
-        let mut prev = 0.0;
-        for k in 0..o.len() - 1 {
-            let next = (self.a[k] * x - self.b[k]) * o[k] - self.c[k] * prev;
-            prev = o[k];
-            o[k + 1] = next;
+        let x: Vec<f64> = x.iter().map(|v| v.clamp(-1.0, 1.0)).collect();
+        let first = self.smin - l0;
+        for (i, &xi) in x.iter().enumerate() {
+            block[i * k + first] = start_value(self.m, self.n, xi);
+        }
+        for q in first..k - 1 {
+            let (a, b, c) = (self.a[q - first], self.b[q - first], self.c[q - first]);
+            for (i, &xi) in x.iter().enumerate() {
+                let row = &mut block[i * k..(i + 1) * k];
+                let prev = if q > first { row[q - 1] } else { 0.0 };
+                row[q + 1] = (a * xi - b) * row[q] - c * prev;
+            }
         }
     }
 }
@@ -96,10 +100,7 @@ impl NodeFunctions {
                 let k = lmax + 1 - m;
                 let mut t = vec![0.0; 3 * n_nodes * k];
                 for (kind, block) in KINDS.iter().zip(t.chunks_exact_mut(n_nodes * k)) {
-                    let r = Recurrence::new(m as i32, *kind, lmax);
-                    for (xi, row) in x.iter().zip(block.chunks_exact_mut(k)) {
-                        r.eval(*xi, m, row);
-                    }
+                    Recurrence::new(m as i32, *kind, lmax).eval(x, m, k, block);
                 }
                 t
             })

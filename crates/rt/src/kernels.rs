@@ -81,8 +81,8 @@ pub(super) fn node_functions(nodes: &Nodes, lmax: usize, m_max: usize) -> NodeFu
     NodeFunctions::new(&x, lmax, m_max)
 }
 
-/// Zero kernels of the shape of [`phase_kernels`] for term m.
-fn zero_term(nodes: &Nodes, ns: usize) -> TermKernels {
+/// Zero kernels of the shape of [`phase_kernels`] for a term with `ns` Stokes components.
+pub(super) fn zero_term(nodes: &Nodes, ns: usize) -> TermKernels {
     let nq = nodes.mu_q.len();
     let nu = nodes.mu_u.len();
     TermKernels {
@@ -95,18 +95,17 @@ fn zero_term(nodes: &Nodes, ns: usize) -> TermKernels {
 }
 
 /// Zero kernels of the shape of [`phase_kernels`].
+#[cfg(test)]
 pub(super) fn zero_kernels(nodes: &Nodes, m_max: usize, pol: Polarization) -> Vec<TermKernels> {
     (0..=m_max).map(|m| zero_term(nodes, pol.components(m))).collect()
 }
 
-/// `sum += s * k`, term by term (terms beyond `k`'s are left alone).
-pub(super) fn add_kernels(sum: &mut [TermKernels], k: &[TermKernels], s: f64) {
-    for (a, b) in sum.iter_mut().zip(k) {
-        a.pp_q.add_scaled(&b.pp_q, s);
-        a.pm_q.add_scaled(&b.pm_q, s);
-        a.pp_u.add_scaled(&b.pp_u, s);
-        a.pm_u.add_scaled(&b.pm_u, s);
-    }
+/// `sum += s * k` for one Fourier term.
+pub(super) fn add_term(sum: &mut TermKernels, k: &TermKernels, s: f64) {
+    sum.pp_q.add_scaled(&k.pp_q, s);
+    sum.pm_q.add_scaled(&k.pm_q, s);
+    sum.pp_u.add_scaled(&k.pp_u, s);
+    sum.pm_u.add_scaled(&k.pm_u, s);
 }
 
 /// Fourier kernels of one phase matrix between the node sets (quad and user rows, quad
@@ -174,34 +173,38 @@ fn phase_term(p: &GreekCoefficients, f: &NodeFunctions, nodes: &Nodes, m: usize,
         }
     }
     // Z = 2 pi H [.] H, into the kernels' layout (row node * ns + s, col node * ns + t)
+    let mut acc = vec![0.0; rows * ncol];
     for s in 0..ns {
         for t in 0..ns {
-            // the (u, v) terms of H[s][u] [.]_{uv} H[v][t] that are present
-            let terms: Vec<(f64, &[f64])> = (0..nb)
-                .flat_map(|u| (0..nb).map(move |v| (u, v)))
-                .filter_map(|(u, v)| {
-                    let h = H[s][u] * H[v][t];
-                    match (&zt[u * nb + v], h != 0.0) {
-                        (Some(z), true) => Some((2.0 * PI * h, z.as_slice())),
-                        _ => None,
+            // acc = sum over the (u, v) present of 2 pi H[s][u] H[v][t] [.]_{uv}
+            let mut any = false;
+            for u in 0..nb {
+                for v in 0..nb {
+                    let h = 2.0 * PI * H[s][u] * H[v][t];
+                    let Some(z) = zt[u * nb + v].as_ref().filter(|_| h != 0.0) else { continue };
+                    if any {
+                        acc.iter_mut().zip(z).for_each(|(a, z)| *a += h * z);
+                    } else {
+                        acc.iter_mut().zip(z).for_each(|(a, z)| *a = h * z);
+                        any = true;
                     }
-                })
-                .collect();
-            if terms.is_empty() {
+                }
+            }
+            if !any {
                 continue;
             }
-            for i in 0..rows {
-                let (user, ii) = if i < nq { (false, i) } else { (true, i - nq) };
-                for c in 0..ncol {
-                    let (minus, j) = if c < nq { (false, c) } else { (true, c - nq) };
-                    let v: f64 = terms.iter().map(|(h, z)| h * z[i * ncol + c]).sum();
-                    let target = match (user, minus) {
-                        (false, false) => &mut out.pp_q,
-                        (false, true) => &mut out.pm_q,
-                        (true, false) => &mut out.pp_u,
-                        (true, true) => &mut out.pm_u,
-                    };
-                    *target.at_mut(ii * ns + s, j * ns + t) = v;
+            for (i, a) in acc.chunks_exact(ncol).enumerate() {
+                let (plus, minus) = if i < nq {
+                    (out.pp_q.row_mut(i * ns + s), &mut out.pm_q)
+                } else {
+                    (out.pp_u.row_mut((i - nq) * ns + s), &mut out.pm_u)
+                };
+                for (j, v) in a[..nq].iter().enumerate() {
+                    plus[j * ns + t] = *v;
+                }
+                let minus = minus.row_mut(if i < nq { i } else { i - nq } * ns + s);
+                for (j, v) in a[nq..].iter().enumerate() {
+                    minus[j * ns + t] = *v;
                 }
             }
         }

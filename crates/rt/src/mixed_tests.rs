@@ -95,8 +95,15 @@ fn kernels_per_component_equal_the_kernels_per_layer() {
     assert!(direct.fractions.iter().any(|&f| f > 0.01) && direct.fractions.contains(&0.0));
     assert_eq!(direct.fractions, fast.fractions);
     assert_eq!(direct.m_max, fast.m_max);
-    assert_eq!(direct.kernels.len(), fast.kernels.len());
-    for (k, (d, f)) in direct.kernels.iter().zip(&fast.kernels).enumerate() {
+    assert_eq!(direct.mixes.len(), fast.mixes.len());
+    // the kernels per layer (the fast solver sums its components' per term when solving)
+    let per_layer = |s: &RtSolver| -> Vec<Vec<TermKernels>> {
+        (0..s.mixes.len())
+            .map(|p| (0..=s.m_max).map(|m| s.term_kernels(p, m).into_owned()).collect())
+            .collect()
+    };
+    let (direct_k, fast_k) = (per_layer(&direct), per_layer(&fast));
+    for (k, (d, f)) in direct_k.iter().zip(&fast_k).enumerate() {
         let scale = |g: fn(&TermKernels) -> &Mat| d.iter().map(|t| max_abs(&g(t).data)).fold(0.0, f64::max);
         let scales = [scale(|t| &t.pp_q), scale(|t| &t.pm_q), scale(|t| &t.pp_u), scale(|t| &t.pm_u)];
         for (m, (dm, fm)) in d.iter().zip(f).enumerate() {

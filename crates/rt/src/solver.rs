@@ -8,7 +8,8 @@ use crate::gsf_nodes::NodeFunctions;
 use crate::layer::{BeamKernels, LayerOps, Nodes, TermKernels, homogeneous_layer};
 use crate::phase::{GreekCoefficients, delta_m_scaling};
 use crate::quadrature::half_range_gauss;
-use kernels::{add_kernels, beam_kernels, node_functions, phase_kernels, zero_kernels};
+use kernels::{add_term, beam_kernels, node_functions, phase_kernels, zero_term};
+use std::borrow::Cow;
 use std::f64::consts::PI;
 
 #[path = "kernels.rs"]
@@ -189,7 +190,11 @@ pub struct RtSolver {
     m_max: usize,
     /// the generalized spherical functions at the nodes (for the phase and beam kernels)
     gsf: NodeFunctions,
+    /// Fourier kernels per component, terms `0..=min(m_max, order)` (the higher ones are zero)
     kernels: Vec<Vec<TermKernels>>,
+    /// per phase: `[(weight, component)]`, the phase's kernels being `sum weight K_component`
+    /// (summed in this order at solve time, so per-layer kernels are never stored)
+    mixes: Vec<Vec<(f64, usize)>>,
 }
 
 impl RtSolver {
@@ -203,9 +208,11 @@ impl RtSolver {
     ) -> Result<Self, RtError> {
         let (truncated, fractions, nodes, m_max) = prepare(&settings, phases, user_mu)?;
         let gsf = node_functions(&nodes, m_max, m_max);
+        let pol = settings.polarization;
         let kernels =
-            truncated.iter().map(|p| phase_kernels(p, &gsf, &nodes, m_max, settings.polarization)).collect();
-        Ok(Self { settings, phases: truncated, fractions, nodes, m_max, gsf, kernels })
+            truncated.iter().map(|p| phase_kernels(p, &gsf, &nodes, m_max.min(p.lmax()), pol)).collect();
+        let mixes = (0..truncated.len()).map(|p| vec![(1.0, p)]).collect();
+        Ok(Self { settings, phases: truncated, fractions, nodes, m_max, gsf, kernels, mixes })
     }
 
     /// [`Self::new`] for phase matrices that are mixtures of a few components:
@@ -214,7 +221,8 @@ impl RtSolver {
     /// on the mixed phases (to rounding), but faster: the kernels are linear in the Greek
     /// coefficients, and so is the delta-M truncation up to the peak term
     /// (`c' = (sum_i w_i c_i - f P) / (1 - f)`, `P_l = 2l + 1` in alpha1..alpha4), so the kernels
-    /// are computed once per component (and once for `P`) and summed with the weights per phase.
+    /// are computed once per component (and once for `P`) and summed with the weights per phase
+    /// and Fourier term when a solution needs them (per-layer kernels are never stored).
     /// A component index out of range is [`RtError::NoSuchPhase`] (`layer` = the mixture).
     pub fn new_mixed(
         settings: SolverSettings,
@@ -266,9 +274,14 @@ impl RtSolver {
         };
         let lmax = cuts.iter().flatten().map(GreekCoefficients::lmax).fold(m_max.max(n_keep - 1), usize::max);
         let gsf = node_functions(&nodes, lmax, m_max);
-        let comp_k: Vec<Option<Vec<TermKernels>>> =
-            cuts.iter().map(|c| c.as_ref().map(|c| phase_kernels(c, &gsf, &nodes, m_max, pol))).collect();
-        let peak_k = if fractions.iter().any(|&f| f != 0.0) {
+        let mut kernels: Vec<Vec<TermKernels>> = cuts
+            .iter()
+            .map(|c| {
+                c.as_ref().map_or_else(Vec::new, |c| phase_kernels(c, &gsf, &nodes, m_max.min(c.lmax()), pol))
+            })
+            .collect();
+        let peak_index = kernels.len();
+        if fractions.iter().any(|&f| f != 0.0) {
             let p: Vec<f64> = (0..n_keep).map(|l| 2.0 * l as f64 + 1.0).collect();
             let z = vec![0.0; n_keep];
             let peak = GreekCoefficients {
@@ -279,29 +292,41 @@ impl RtSolver {
                 beta1: z.clone(),
                 beta2: z,
             };
-            Some(phase_kernels(&peak, &gsf, &nodes, m_max, pol))
-        } else {
-            None
-        };
-        let mut kernels = Vec::with_capacity(mixtures.len());
-        for (k, mixture) in mixtures.iter().enumerate() {
-            let total: f64 = mixture.iter().map(|m| m.0).sum();
-            let f = fractions[k];
-            let scale = 1.0 / (total * (1.0 - f));
-            let mut sum = zero_kernels(&nodes, m_max, pol);
-            for &(w, i) in mixture {
-                if let Some(ki) = &comp_k[i] {
-                    add_kernels(&mut sum, ki, w * scale);
-                }
-            }
-            if f != 0.0
-                && let Some(kp) = &peak_k
-            {
-                add_kernels(&mut sum, kp, -f / (1.0 - f));
-            }
-            kernels.push(sum);
+            kernels.push(phase_kernels(&peak, &gsf, &nodes, m_max.min(peak.lmax()), pol));
         }
-        Ok(Self { settings, phases: truncated, fractions, nodes, m_max, gsf, kernels })
+        let mixes = mixtures
+            .iter()
+            .zip(&fractions)
+            .map(|(mixture, &f)| {
+                let total: f64 = mixture.iter().map(|m| m.0).sum();
+                let scale = 1.0 / (total * (1.0 - f));
+                let mut mix: Vec<(f64, usize)> = mixture.iter().map(|&(w, i)| (w * scale, i)).collect();
+                if f != 0.0 {
+                    mix.push((-f / (1.0 - f), peak_index));
+                }
+                mix
+            })
+            .collect();
+        Ok(Self { settings, phases: truncated, fractions, nodes, m_max, gsf, kernels, mixes })
+    }
+
+    /// The Fourier-m kernels of phase `p`: a component's own when the phase is one component,
+    /// else `sum w K` over its mix (from zero, in the mix's order).
+    fn term_kernels(&self, p: usize, m: usize) -> Cow<'_, TermKernels> {
+        let mix = &self.mixes[p];
+        if let [(w, c)] = mix[..]
+            && w == 1.0
+            && let Some(k) = self.kernels[c].get(m)
+        {
+            return Cow::Borrowed(k);
+        }
+        let mut sum = zero_term(&self.nodes, self.settings.polarization.components(m));
+        for &(w, c) in mix {
+            if let Some(k) = self.kernels[c].get(m) {
+                add_term(&mut sum, k, w);
+            }
+        }
+        Cow::Owned(sum)
     }
 
     /// The user cosines.
@@ -414,7 +439,7 @@ impl RtSolver {
                 .iter()
                 .map(|(p, tau, om, beams)| {
                     homogeneous_layer(
-                        &self.kernels[*p][m],
+                        &self.term_kernels(*p, m),
                         &beam_k[*p][m],
                         &self.nodes,
                         f64::from_bits(*om),
