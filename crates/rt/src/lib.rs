@@ -16,10 +16,13 @@
 //! step, so thick layers (clouds of optical thickness 50, issue 14) cost a few more steps and
 //! none of the complex-eigenvalue handling of vector discrete ordinates. Per Fourier term m:
 //!
-//! * phase kernels `Z_m(mu, mu')` from the Greek coefficients ([`phase`]) by exact azimuthal
-//!   quadrature of the rotated phase matrix (`fourier`): no hand-written rotation closed form,
-//!   so no hidden sign convention. For Rayleigh scattering only m = 0, 1, 2 exist (the expansion
-//!   ends at l = 2), and the solver runs exactly those;
+//! * phase kernels `Z_m(mu, mu')` from the Greek coefficients ([`phase`]) by the addition
+//!   theorem of the generalized spherical functions (de Haan, Bosma & Hovenier 1987), with the
+//!   functions at the nodes computed once per solver; tested element by element against the
+//!   exact azimuthal quadrature of the rotated phase matrix (`fourier`), which has no
+//!   hand-written rotation closed form and so no hidden sign convention. For Rayleigh
+//!   scattering only m = 0, 1, 2 exist (the expansion ends at l = 2), and the solver runs
+//!   exactly those;
 //! * Gauss quadrature per hemisphere (double Gauss, N nodes); the view directions wanted and the
 //!   sun are extra zero-weight nodes whose radiance is computed exactly (equivalent to
 //!   integrating the source function along those rays; nothing is interpolated between streams);
