@@ -1,5 +1,6 @@
 //! [`RtSolver::new_mixed`] (kernels per component, summed per layer) against [`RtSolver::new`]
-//! (kernels per layer from the mixed, truncated phase) on a mixed atmosphere.
+//! (kernels per layer from the mixed, truncated phase) on a mixed atmosphere; and solutions with
+//! the addition-theorem kernels against the same solver with the azimuth-quadrature kernels.
 
 use super::*;
 use crate::aerosol::ParticleOptics;
@@ -143,4 +144,56 @@ fn a_component_out_of_range_is_named() {
     mixtures[2].push((0.1, 7));
     let e = RtSolver::new_mixed(settings(), &a.components, &mixtures, &[1.0]).unwrap_err();
     assert!(matches!(e, RtError::NoSuchPhase { layer: 2, phase: 7, count: 3 }), "{e:?}");
+}
+
+/// The largest difference of the solution of `solver` (a [`RtSolver::new`] one: a kernel set
+/// per phase) from the same solver with every kernel, phase and beam, by the azimuth quadrature
+/// instead of the addition theorem, relative to the largest radiance over the Fourier terms.
+fn quadrature_deviation(solver: &RtSolver, layers: &[Layer], mu0: f64) -> f64 {
+    use super::kernels::quadrature;
+    let pol = solver.settings.polarization;
+    assert!(solver.mixes.iter().enumerate().all(|(p, m)| m[..] == [(1.0, p)]));
+    let mut reference = solver.clone();
+    for (k, p) in reference.kernels.iter_mut().zip(&solver.phases) {
+        *k = quadrature::phase_kernels(p, &solver.nodes, k.len() - 1, pol);
+    }
+    let beam_q: Vec<Vec<BeamKernels>> = solver
+        .phases
+        .iter()
+        .map(|p| quadrature::beam_kernels(p, &solver.nodes, mu0, solver.m_max, pol))
+        .collect();
+    let fast = solver.solve(layers, 0.2, mu0, 1.0).unwrap();
+    let slow = reference.solve_with(layers, 0.2, mu0, 1.0, &beam_q, Adding::Fields).unwrap();
+    let scale =
+        slow.terms.iter().map(|t| max_abs(&t.down_ground).max(max_abs(&t.up_toa))).fold(0.0, f64::max);
+    let mut worst = 0.0f64;
+    for (a, b) in fast.terms.iter().zip(&slow.terms) {
+        let (xa, xb) = (a.down_ground.iter().chain(&a.up_toa), b.down_ground.iter().chain(&b.up_toa));
+        for (x, y) in xa.zip(xb) {
+            worst = worst.max((x - y).abs() / scale);
+        }
+    }
+    worst
+}
+
+#[test]
+fn solutions_with_addition_theorem_kernels_equal_those_with_quadrature_kernels() {
+    // molecular: the light field's solver (8 equal layers, 64 view zeniths of the sky table)
+    let ray = GreekCoefficients::rayleigh(0.0279).unwrap();
+    let grid = crate::RadianceTable::grid_mu(64);
+    let s = RtSolver::new(SolverSettings::default(), std::slice::from_ref(&ray), &grid).unwrap();
+    let layers = crate::atmosphere::molecular_layers(0.2213, 8, 0.0, 0, 1.0);
+    for mu0 in [0.95, 0.5, 0.05] {
+        let d = quadrature_deviation(&s, &layers, mu0);
+        println!("molecular mu0 {mu0}: {d:e}");
+        assert!(d <= 1e-12, "molecular mu0 {mu0}: {d:e}");
+    }
+    // particles: the mixed atmosphere's per-layer (delta-M truncated) phases, IQUV
+    let a = atmosphere();
+    let s = RtSolver::new(settings(), &a.phases, &[1.0, 0.7, 0.3, 0.05, 0.0]).unwrap();
+    for mu0 in [0.9, 0.2] {
+        let d = quadrature_deviation(&s, &a.layers, mu0);
+        println!("particles mu0 {mu0}: {d:e}");
+        assert!(d <= 1e-12, "particles mu0 {mu0}: {d:e}");
+    }
 }
