@@ -27,7 +27,7 @@ use std::sync::{Arc, Mutex, OnceLock};
 
 use glam::{DVec3, DVec4};
 use skypol_polar::light::check_weights;
-use skypol_polar::{LightField, SpectralBands, StokesBatch, WeightedBatch, meridian_basis};
+use skypol_polar::{LightField, SpectralBands, StokesBatch, WeightedBatch};
 use skypol_rt::atmosphere::molecular_layers;
 pub use skypol_rt::cloud::CloudDeck;
 use skypol_rt::mie::MieError;
@@ -105,6 +105,9 @@ pub struct RtSkyParams {
     /// Uniform water-cloud deck (None: no deck); its `base_m` and `top_m` are heights above
     /// the ground (the site), converted to heights above sea level for the layers.
     pub cloud_deck: Option<CloudDeck>,
+    /// Single-scatter correction of the delta-M truncated particle sky (TMS by default); the
+    /// molecular sky is not truncated and ignores it.
+    pub single_scatter_correction: SingleScatterCorrection,
 }
 
 impl Default for RtSkyParams {
@@ -120,6 +123,7 @@ impl Default for RtSkyParams {
             spherical_beam: true,
             aerosol: None,
             cloud_deck: None,
+            single_scatter_correction: SingleScatterCorrection::Tms,
         }
     }
 }
@@ -180,6 +184,8 @@ pub struct RtSky {
     grid: Vec<OnceLock<Result<Arc<BandTables>, RtSkyError>>>,
     /// band-fused tables for the last weights used
     fused: Mutex<Option<Arc<FusedCache>>>,
+    /// the TMS correction (particle sky with `single_scatter_correction = "tms"` only)
+    tms: Option<TmsSky>,
 }
 
 impl RtSky {
@@ -241,15 +247,20 @@ impl RtSky {
             thin_layer_ratio: 1e-2,
         };
         let user_mu = RadianceTable::grid_mu(params.view_nodes);
-        let (solvers, layers, aod) = if params.aerosol.is_none() && params.cloud_deck.is_none() {
+        let (solvers, layers, aod, tms) = if params.aerosol.is_none() && params.cloud_deck.is_none() {
             let solver = RtSolver::new(settings, &[phase], &user_mu)?;
             let layers =
                 tau.iter().map(|&t| molecular_layers(t, params.layers, site.altitude_m, 0, 1.0)).collect();
-            (vec![solver], layers, vec![0.0; nb])
+            (vec![solver], layers, vec![0.0; nb], None)
         } else {
-            particle_atmosphere(&site, &bands, &params, &tau, &phase, settings, &user_mu)?
+            particle_atmosphere(&site, &bands, &params, &tau, &phase, settings, &user_mu, &f0)?
         };
         let n_grid = (90.0 / params.sza_step_deg).ceil() as usize + 1;
+        let fixed_mu0 = match &sun {
+            SunSource::Fixed(p) if p.dir_world().z > 0.0 => Some(p.dir_world().z),
+            _ => None,
+        };
+        let tms = tms.map(|b| TmsSky::new(b, fixed_mu0, n_grid, params.sza_step_deg));
         let mut sky = Self {
             site,
             sun,
@@ -264,6 +275,7 @@ impl RtSky {
             fixed: None,
             grid: (0..n_grid).map(|_| OnceLock::new()).collect(),
             fused: Mutex::new(None),
+            tms,
         };
         if let SunSource::Fixed(p) = &sky.sun {
             let mu0 = p.dir_world().z;
@@ -414,6 +426,12 @@ impl RtSky {
         &self.layers
     }
 
+    /// True when the sky applies the TMS correction (a particle sky with truncated phase
+    /// matrices and `single_scatter_correction = "tms"`).
+    pub fn has_single_scatter_correction(&self) -> bool {
+        self.tms.is_some()
+    }
+
     /// Tables at time `t` (None at twilight / night, or if a solution failed, which the
     /// constructor's checks rule out for valid inputs).
     fn tables_at_time(&self, t_unix_s: f64) -> (DVec3, Option<BandTables>) {
@@ -423,29 +441,6 @@ impl RtSky {
         }
         (sun, self.tables_at(sun.z).ok())
     }
-}
-
-/// Per-direction geometry in the solver frame: `(mu, cos phi, sin phi)` of the view and its
-/// meridian basis, or None below the horizon. The solver's x axis is the horizontal direction of
-/// travel of the sunlight, y = z x x; phi is the azimuth of the ray's travel (skypol_rt::fourier).
-#[inline]
-fn geometry(sun: DVec3, v: DVec3) -> (DVec3, Option<(f64, f64, f64)>) {
-    let basis = meridian_basis(v);
-    if v.z <= 0.0 {
-        return (basis, None);
-    }
-    // beam travel direction (horizontal) and its left normal
-    let SunFrame { xs, ys } = SunFrame::new(sun);
-    let rho = (v.x * v.x + v.y * v.y).sqrt();
-    let (c, s) = if rho > 1e-12 {
-        // travel k = -v
-        let (kx, ky) = (-v.x / rho, -v.y / rho);
-        (kx * xs.0 + ky * xs.1, kx * ys.0 + ky * ys.1)
-    } else {
-        // zenith: the basis is north, -e_theta(k) = cos phi x_s + sin phi y_s = north
-        (xs.1, ys.1)
-    };
-    (basis, Some((v.z, c, s)))
 }
 
 impl LightField for RtSky {
@@ -464,6 +459,7 @@ impl LightField for RtSky {
         let nb = self.bands.len();
         out.resize(views_world.len(), nb);
         let (sun, tables) = self.tables_at_time(t_unix_s);
+        let corr = self.tms.as_ref().filter(|_| tables.is_some()).map(|c| c.at(sun, self.stencil(sun.z)));
         let frame = SunFrame::new(sun);
         // one direction with the scalar code
         let scalar = |i: usize, v: DVec3, out: &mut StokesBatch| {
@@ -475,6 +471,13 @@ impl LightField for RtSky {
                     for (ob, tb) in o.iter_mut().zip(t) {
                         let [a, q, u] = tb.eval(mu, c, s);
                         *ob = DVec4::new(a, q, u, 0.0);
+                    }
+                    if let Some((ts, ct)) = &corr {
+                        let st = ts.stencil(mu, c, s);
+                        for (ob, cb) in o.iter_mut().zip(ct.iter()) {
+                            let [a, q, u] = cb.eval(&st);
+                            *ob += DVec4::new(a, q, u, 0.0);
+                        }
                     }
                 }
                 _ => o.fill(DVec4::ZERO),
@@ -503,6 +506,15 @@ impl LightField for RtSky {
                 let v = tb.eval_lanes(&st, &g.c, &g.s);
                 for (l, [a, q, u]) in v.into_iter().enumerate() {
                     out.s[(i0 + l) * nb + b] = DVec4::new(a, q, u, 0.0);
+                }
+            }
+            if let Some((ts, ct)) = &corr {
+                for l in (0..LANES).filter(|&l| !g.rare[l]) {
+                    let st = ts.stencil(g.mu[l], g.c[l], g.s[l]);
+                    for (b, cb) in ct.iter().enumerate() {
+                        let [a, q, u] = cb.eval(&st);
+                        out.s[(i0 + l) * nb + b] += DVec4::new(a, q, u, 0.0);
+                    }
                 }
             }
             for l in 0..LANES {
@@ -534,14 +546,23 @@ impl LightField for RtSky {
         out.resize(views_world.len());
         let sun = self.sun.dir_at(t_unix_s);
         let fused = if sun.z > 0.0 { self.fused_at(sun.z, w_s0, w_pol) } else { None };
+        let corr = self
+            .tms
+            .as_ref()
+            .filter(|_| fused.is_some())
+            .map(|c| c.fused_at(sun, self.stencil(sun.z), w_s0, w_pol));
         let frame = SunFrame::new(sun);
         let scalar = |i: usize, v: DVec3, out: &mut WeightedBatch| {
             let (basis, g) = geometry(sun, v);
             out.basis_x[i] = basis;
-            let [s0, s1, s2] = match (&fused, g) {
+            let [mut s0, mut s1, mut s2] = match (&fused, g) {
                 (Some(t), Some((mu, c, s))) => t.eval(mu, c, s),
                 _ => [0.0; 3],
             };
+            if let (Some((ts, ct)), Some((mu, c, s))) = (&corr, g) {
+                let [a, q, u] = ct.eval(&ts.stencil(mu, c, s));
+                (s0, s1, s2) = (s0 + a, s1 + q, s2 + u);
+            }
             out.s0[i] = s0;
             out.s1[i] = s1;
             out.s2[i] = s2;
@@ -575,6 +596,13 @@ impl LightField for RtSky {
                 out.s1[i] = s1;
                 out.s2[i] = s2;
             }
+            if let Some((ts, ct)) = &corr {
+                for l in (0..LANES).filter(|&l| !g.rare[l]) {
+                    let [a, q, u] = ct.eval(&ts.stencil(g.mu[l], g.c[l], g.s[l]));
+                    let i = i0 + l;
+                    (out.s0[i], out.s1[i], out.s2[i]) = (out.s0[i] + a, out.s1[i] + q, out.s2[i] + u);
+                }
+            }
         }
         for (i, v) in views_world.iter().enumerate().skip(chunks * LANES) {
             scalar(i, *v, out);
@@ -584,12 +612,17 @@ impl LightField for RtSky {
 
 #[path = "sky_rt_lanes.rs"]
 mod lanes;
-use lanes::{LANES, SunFrame, geometry_lanes};
+use lanes::{LANES, SunFrame, geometry, geometry_lanes};
 
 #[path = "sky_rt_particles.rs"]
 mod particles;
 use particles::particle_atmosphere;
 pub use particles::{AerosolParams, MeridianSummary, meridian_summary, validate_cloud_deck};
+
+#[path = "sky_rt_tms.rs"]
+mod tms;
+pub use tms::SingleScatterCorrection;
+use tms::TmsSky;
 
 #[cfg(test)]
 #[path = "sky_rt_tests.rs"]

@@ -6,7 +6,31 @@
 //! flagged; the caller redoes them with the scalar code.
 
 use glam::DVec3;
+use skypol_polar::meridian_basis;
 pub use skypol_rt::table::LANES;
+
+/// Per-direction geometry in the solver frame: `(mu, cos phi, sin phi)` of the view and its
+/// meridian basis, or None below the horizon. The solver's x axis is the horizontal direction of
+/// travel of the sunlight, y = z x x; phi is the azimuth of the ray's travel (skypol_rt::fourier).
+#[inline]
+pub(super) fn geometry(sun: DVec3, v: DVec3) -> (DVec3, Option<(f64, f64, f64)>) {
+    let basis = meridian_basis(v);
+    if v.z <= 0.0 {
+        return (basis, None);
+    }
+    // beam travel direction (horizontal) and its left normal
+    let SunFrame { xs, ys } = SunFrame::new(sun);
+    let rho = (v.x * v.x + v.y * v.y).sqrt();
+    let (c, s) = if rho > 1e-12 {
+        // travel k = -v
+        let (kx, ky) = (-v.x / rho, -v.y / rho);
+        (kx * xs.0 + ky * xs.1, kx * ys.0 + ky * ys.1)
+    } else {
+        // zenith: the basis is north, -e_theta(k) = cos phi x_s + sin phi y_s = north
+        (xs.1, ys.1)
+    };
+    (basis, Some((v.z, c, s)))
+}
 
 /// Horizontal frame of the sunlight: its direction of travel `xs` and left normal `ys`.
 #[derive(Debug, Clone, Copy)]

@@ -10,7 +10,8 @@ use skypol_rt::cloud::CloudDeck;
 use skypol_rt::mie::MieError;
 use skypol_rt::{GreekCoefficients, Layer, RtSolver, SolverSettings};
 
-use super::{RtSkyError, RtSkyParams};
+use super::tms::TmsBand;
+use super::{RtSkyError, RtSkyParams, SingleScatterCorrection};
 use crate::error::{SkyError, check_range};
 use crate::sun::Site;
 
@@ -120,12 +121,15 @@ pub fn meridian_summary(
     MeridianSummary { zenith_dop, babinet_above_sun_deg: babinet, arago_above_antisun_deg: arago }
 }
 
-/// Per-band solvers, per-band layers and the aerosol optical depth of each band.
-pub(super) type ParticleSky = (Vec<RtSolver>, Vec<Vec<Layer>>, Vec<f64>);
+/// Per-band solvers, per-band layers, the aerosol optical depth of each band and the TMS
+/// correction's part of each band (None without truncated layers or with the correction off).
+pub(super) type ParticleSky = (Vec<RtSolver>, Vec<Vec<Layer>>, Vec<f64>, Option<Vec<TmsBand>>);
 
 /// Solvers and layers of an atmosphere with particles: per band, the aerosol and cloud optics
 /// (Mie, once per band here: the cache of a scenario), [`mixed_layers`] and a solver with the
-/// band's per-layer phase matrices. Returns (solvers, layers, aerosol optical depths).
+/// band's per-layer phase matrices, and the TMS correction of each band (solar flux `f0`).
+/// Returns (solvers, layers, aerosol optical depths, TMS bands).
+#[allow(clippy::too_many_arguments)]
 pub(super) fn particle_atmosphere(
     site: &Site,
     bands: &SpectralBands,
@@ -134,6 +138,7 @@ pub(super) fn particle_atmosphere(
     rayleigh: &GreekCoefficients,
     settings: SolverSettings,
     user_mu: &[f64],
+    f0: &[f64],
 ) -> Result<ParticleSky, RtSkyError> {
     use rayon::prelude::*;
     let wl = bands.wavelengths_nm();
@@ -180,7 +185,8 @@ pub(super) fn particle_atmosphere(
         Some(d) => Some((d.optics(550.0).map_err(mie("cloud_deck"))?, *d)),
         None => None,
     };
-    let built: Vec<(RtSolver, Vec<Layer>)> = (0..wl.len())
+    let tms = params.single_scatter_correction == SingleScatterCorrection::Tms;
+    let built: Vec<(RtSolver, Vec<Layer>, Option<TmsBand>)> = (0..wl.len())
         .into_par_iter()
         .map(|b| {
             let mut parts = Vec::new();
@@ -200,10 +206,21 @@ pub(super) fn particle_atmosphere(
                 });
             }
             let atm = mixed_layers(tau[b], rayleigh, params.layers, site.altitude_m, &parts);
-            Ok((RtSolver::new_mixed(settings.clone(), &atm.components, &atm.mixtures, user_mu)?, atm.layers))
+            let solver = RtSolver::new_mixed(settings.clone(), &atm.components, &atm.mixtures, user_mu)?;
+            let tms = if tms { TmsBand::new(&atm, params.streams, f0[b]) } else { None };
+            Ok((solver, atm.layers, tms))
         })
         .collect::<Result<_, RtSkyError>>()?;
-    let (solvers, layers): (Vec<RtSolver>, Vec<Vec<Layer>>) = built.into_iter().unzip();
+    let mut tms = Vec::with_capacity(built.len());
+    let (mut solvers, mut layers) = (Vec::new(), Vec::new());
+    for (s, l, t) in built {
+        solvers.push(s);
+        layers.push(l);
+        tms.push(t);
+    }
+    // a band without truncated layers gets an empty correction; none at all: no correction
+    let tms =
+        tms.iter().any(Option::is_some).then(|| tms.into_iter().map(|t| t.unwrap_or_default()).collect());
     let aod = aerosol.map_or_else(|| vec![0.0; wl.len()], |a| a.1);
-    Ok((solvers, layers, aod))
+    Ok((solvers, layers, aod, tms))
 }

@@ -457,7 +457,7 @@ fn shaded_sun_keeps_the_diffuse_skylight_below_the_base() {
     }
 }
 
-/// What delta-M without a single-scatter correction (no TMS) costs near the sun
+/// What delta-M without a single-scatter correction (`single_scatter_correction = "none"`) costs near the sun
 /// (docs/PHYSICS.md sec. 6.10): radiance and DoP with 8 streams against 32 at 3..60 deg from
 /// the sun in its vertical, for continental aerosol (AOD 0.3) and a cloud deck (tau 20, r_eff
 /// 10 um), sun zenith 40 deg, 550 nm. Printed, and asserted as docs/PHYSICS.md sec. 6.10 states
@@ -472,6 +472,7 @@ fn truncation_cost_near_the_sun() {
     for (name, p) in
         [("continental AOD 0.3", hazy("continental", 0.3)), ("cloud deck tau 20", overcast(20.0))]
     {
+        let p = RtSkyParams { single_scatter_correction: SingleScatterCorrection::None, ..p };
         let low =
             RtSky::new(site(), sun.into(), bands.clone(), RtSkyParams { streams: 8, ..p.clone() }).unwrap();
         let high = RtSky::new(site(), sun.into(), bands.clone(), RtSkyParams { streams: 32, ..p }).unwrap();
