@@ -4,12 +4,19 @@
 //! continental mixture alone. `RtSky::new` computes the Mie optics of every band (the per-scenario
 //! cache) and solves the fixed sun.
 //!
-//! Run: `cargo bench -p skypol-sky --bench sky_rt_particles`.
+//! `rt_sky_eval`: evaluation cost of the prepared sky (continental AOD 0.3, 8 streams, fixed
+//! sun), a batch of 4096 random upper-hemisphere directions, with the TMS correction and
+//! without (`single_scatter_correction = "tms"` / `"none"`), through `eval_batch` (8 bands) and
+//! `eval_batch_weighted` (8 bands fused; the evaluation is single-threaded); and the molecular sky for reference.
+//!
+//! Run: `cargo bench -p skypol-sky --bench sky_rt_particles` (`-- rt_sky_eval` for the
+//! evaluation only).
 
-use criterion::{Criterion, criterion_group, criterion_main};
-use skypol_polar::SpectralBands;
+use criterion::{Criterion, Throughput, criterion_group, criterion_main};
+use glam::DVec3;
+use skypol_polar::{LightField, SpectralBands, StokesBatch, WeightedBatch};
 use skypol_rt::aerosol::AerosolMixture;
-use skypol_sky::sky_rt::{AerosolParams, CloudDeck, RtSky, RtSkyParams};
+use skypol_sky::sky_rt::{AerosolParams, CloudDeck, RtSky, RtSkyParams, SingleScatterCorrection};
 use skypol_sky::{Site, SunPosition};
 
 fn params(streams: usize, deck: bool) -> RtSkyParams {
@@ -53,5 +60,46 @@ fn prepare(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, prepare);
+/// `n` directions uniform in solid angle over the upper hemisphere (a fixed low-discrepancy
+/// spiral, so the runs with and without the correction see the same directions).
+fn hemisphere(n: usize) -> Vec<DVec3> {
+    (0..n)
+        .map(|k| {
+            let z = 1.0 - (k as f64 + 0.5) / n as f64;
+            let phi = k as f64 * 2.399_963_229_728_653;
+            let r = (1.0 - z * z).sqrt();
+            DVec3::new(r * phi.sin(), r * phi.cos(), z)
+        })
+        .collect()
+}
+
+fn eval(c: &mut Criterion) {
+    let site = Site::new(0.5, 0.2, 50.0, 1007.0, 15.0).unwrap();
+    let sun = SunPosition::new(40f64.to_radians(), 100f64.to_radians()).unwrap();
+    let bands = SpectralBands::uniform(400.0, 750.0, 8).unwrap();
+    let views = hemisphere(4096);
+    let (w0, wp) = (vec![1.0; 8], vec![0.5; 8]);
+    let mut g = c.benchmark_group("rt_sky_eval");
+    g.throughput(Throughput::Elements(views.len() as u64));
+    for (name, correction, particles) in [
+        ("continental_tms", SingleScatterCorrection::Tms, true),
+        ("continental_none", SingleScatterCorrection::None, true),
+        ("molecular", SingleScatterCorrection::Tms, false),
+    ] {
+        let p = if particles { params(8, false) } else { RtSkyParams::default() };
+        let p = RtSkyParams { single_scatter_correction: correction, ..p };
+        let sky = RtSky::new(site, sun.into(), bands.clone(), p).unwrap();
+        let mut batch = StokesBatch::default();
+        g.bench_function(format!("{name}_8_bands_spectral_4096"), |b| {
+            b.iter(|| sky.eval_batch(0.0, &views, &mut batch))
+        });
+        let mut wb = WeightedBatch::default();
+        g.bench_function(format!("{name}_8_bands_weighted_4096"), |b| {
+            b.iter(|| sky.eval_batch_weighted(0.0, &views, &w0, &wp, &mut wb))
+        });
+    }
+    g.finish();
+}
+
+criterion_group!(benches, prepare, eval);
 criterion_main!(benches);

@@ -16,6 +16,9 @@
 //!   angle, combined with cos/sin of the relative azimuth. Band weights are applied to the tables
 //!   once per batch (`eval_batch_weighted`), so the per-direction cost does not grow with the
 //!   number of bands.
+//! * With particles, the TMS single-scatter correction of the delta-M truncation
+//!   (`single_scatter_correction`, default on) is added per direction from per-band tables in
+//!   (view cosine, scattering angle), blended and band-fused like the radiance tables (`sky_rt_tms`).
 //! * Stokes basis: the local meridian (toward the zenith; north at the zenith itself), `y = k x x`,
 //!   exactly as [`crate::RayleighSky`].
 //! * Below the observer's horizon (view z <= 0) and with the sun at or below the horizon

@@ -12,6 +12,8 @@
 //!                            # (default: the spectral dependence of the Mie extinction)
 //! aerosol_scale_height_m = 2000.0  # optional, [100, 20000]; default: the preset's (OPAC)
 //! streams = 8                # Gauss nodes per hemisphere, 2..=32 (>= 4 with particles)
+//! single_scatter_correction = "tms"  # "tms" | "none": TMS correction of the delta-M truncated
+//!                            # particle sky near the sun (no effect on a molecular sky)
 //!
 //! [atmosphere.cloud_deck]    # optional: a uniform water-cloud deck in the same transfer
 //! base_m = 800.0             # above the ground, >= 0
@@ -24,7 +26,7 @@
 //! docs/PHYSICS.md sec. 6.8-6.11.
 
 use serde::{Deserialize, Serialize};
-use skypol_sky::sky_rt::{AerosolParams, CloudDeck, RtSkyParams};
+use skypol_sky::sky_rt::{AerosolParams, CloudDeck, RtSkyParams, SingleScatterCorrection};
 
 use super::site::check_range;
 use skypol_data::InputError;
@@ -61,6 +63,9 @@ pub struct AtmosphereConfig {
     pub aerosol_scale_height_m: Option<f64>,
     /// Gauss nodes per hemisphere, 2..=32.
     pub streams: usize,
+    /// Single-scatter correction of the truncated particle sky: one of
+    /// [`SingleScatterCorrection::NAMES`] ("tms" default).
+    pub single_scatter_correction: String,
     /// A uniform water-cloud deck.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub cloud_deck: Option<CloudDeckConfig>,
@@ -89,6 +94,7 @@ impl Default for AtmosphereConfig {
             angstrom: None,
             aerosol_scale_height_m: None,
             streams: 8,
+            single_scatter_correction: "tms".to_string(),
             cloud_deck: None,
         }
     }
@@ -143,6 +149,18 @@ impl AtmosphereConfig {
                 "an integer in 2..=32 (Gauss nodes per hemisphere)",
             ));
         }
+        let correction = SingleScatterCorrection::from_name(&self.single_scatter_correction).ok_or_else(|| {
+            let names = SingleScatterCorrection::NAMES;
+            InputError::new(
+                source,
+                "atmosphere.single_scatter_correction",
+                format!("\"{}\"", self.single_scatter_correction),
+                format!(
+                    "one of {names:?} (TMS correction of the delta-M truncated particle sky near the sun, or none){}",
+                    did_you_mean(&self.single_scatter_correction, names)
+                ),
+            )
+        })?;
         let aerosol = self.aerosol_params(source)?;
         let cloud_deck = match &self.cloud_deck {
             Some(d) => Some(d.deck(source)?),
@@ -161,6 +179,7 @@ impl AtmosphereConfig {
             streams: self.streams,
             aerosol,
             cloud_deck,
+            single_scatter_correction: correction,
             ..RtSkyParams::default()
         })
     }
@@ -262,6 +281,15 @@ mod tests {
         assert!(e.allowed.contains("did you mean `urban`?"), "{e}");
         let e = parse("streams = 1").params("f").unwrap_err();
         assert_eq!(e.key, "atmosphere.streams");
+        let e = parse("single_scatter_correction = \"tmss\"").params("f").unwrap_err();
+        assert_eq!((e.key.as_str(), e.value.as_str()), ("atmosphere.single_scatter_correction", "\"tmss\""));
+        assert!(
+            e.allowed.contains("[\"tms\", \"none\"]") && e.allowed.contains("did you mean `tms`?"),
+            "{e}"
+        );
+        assert_eq!(parse("").params("f").unwrap().single_scatter_correction, SingleScatterCorrection::Tms);
+        let p = parse("single_scatter_correction = \"none\"").params("f").unwrap();
+        assert_eq!(p.single_scatter_correction, SingleScatterCorrection::None);
         assert!(toml::from_str::<AtmosphereConfig>("albedo = 0.3").is_err());
         let p = parse("ground_albedo = [0.1, 0.2]\nstreams = 6").params("f").unwrap();
         assert_eq!(p.ground_albedo, vec![0.1, 0.2]);
