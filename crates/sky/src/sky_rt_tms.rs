@@ -176,25 +176,29 @@ impl TmsSun {
         let sin2 = ex * ex + ey * ey;
         let (c2, s2) =
             if sin2 > 0.0 { ((ex * ex - ey * ey) / sin2, 2.0 * ex * ey / sin2) } else { (1.0, 0.0) };
-        // scattering-angle coordinate
-        let (x, first, count) = if cos_t >= 0.0 {
-            let w2 = sin2 / (2.0 * (1.0 + cos_t)); // sin^2(Theta/2)
-            let q = w2.sqrt().sqrt().min(Q_SPLIT);
-            (q * ((N_FWD - 1) as f64 / Q_SPLIT), 0, N_FWD)
+        // scattering-angle coordinate (segments chosen by selects, not branches: the segment
+        // changes from one direction to the next)
+        let fwd = cos_t >= 0.0;
+        let arg = if fwd { sin2 / (2.0 * (1.0 + cos_t)) } else { 0.5 * (1.0 + cos_t) };
+        let r = arg.max(0.0).sqrt(); // sin(Theta/2) forward, cos(Theta/2) backward
+        let rq = r.sqrt();
+        let x = if fwd {
+            rq.min(Q_SPLIT) * ((N_FWD - 1) as f64 / Q_SPLIT)
         } else {
-            let v = (0.5 * (1.0 + cos_t)).max(0.0).sqrt().min(V_SPLIT);
-            ((V_SPLIT - v) * ((N_BACK - 1) as f64 / V_SPLIT), N_FWD - 1, N_BACK)
+            (V_SPLIT - r.min(V_SPLIT)) * ((N_BACK - 1) as f64 / V_SPLIT)
         };
-        let (n, wt) = lagrange(x, count);
+        let (n, wt) = lagrange(x, if fwd { N_FWD } else { N_BACK });
+        let first = if fwd { 0 } else { N_FWD - 1 };
         // view-cosine coordinate
-        let (x, first_mu, count_mu) = if mu >= MU_SPLIT {
-            let u = (0.5 * (1.0 - mu)).max(0.0).sqrt();
-            (u * ((N_MU_A - 1) as f64 / U_SPLIT), 0, N_MU_A)
+        let upper = mu >= MU_SPLIT;
+        let r = (if upper { 0.5 * (1.0 - mu) } else { mu }).max(0.0).sqrt();
+        let x = if upper {
+            r * ((N_MU_A - 1) as f64 / U_SPLIT)
         } else {
-            let s = mu.max(0.0).sqrt();
-            ((S_SPLIT - s) * ((N_MU_B - 1) as f64 / S_SPLIT), N_MU_A - 1, N_MU_B)
+            (S_SPLIT - r) * ((N_MU_B - 1) as f64 / S_SPLIT)
         };
-        let (j, wm) = lagrange(x, count_mu);
+        let (j, wm) = lagrange(x, if upper { N_MU_A } else { N_MU_B });
+        let first_mu = if upper { 0 } else { N_MU_A - 1 };
         TmsStencil { j: first_mu + j, wm, n: first + n, wt, c2, s2 }
     }
 }

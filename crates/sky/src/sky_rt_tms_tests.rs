@@ -323,3 +323,53 @@ fn path_factor_is_the_layer_integral() {
     let g = path_factor(1.0, 40.0, 0.0, 40.0, 0.02, 0.9);
     assert!(g.is_finite() && g >= 0.0, "{g}");
 }
+
+/// The evaluation cost with and without the correction, measured in one process with the two
+/// skies alternating (minimum of 40 repetitions of a 4096-direction batch each, so that the
+/// load of a shared machine affects both alike): continental AOD 0.3, 8 bands, 8 streams, fixed
+/// sun, spectral (`eval_batch`) and band-fused (`eval_batch_weighted`). Printed; asserted only
+/// that the two skies differ. Run: `cargo test --release -p skypol-sky --lib
+/// tms_evaluation_cost -- --ignored --nocapture`.
+#[test]
+#[ignore = "a measurement (timing, ~10 s), not a check: docs/PHYSICS.md sec. 6.12"]
+fn tms_evaluation_cost() {
+    use std::time::Instant;
+    let bands = SpectralBands::uniform(400.0, 750.0, 8).unwrap();
+    let sun = SunPosition::new(40f64.to_radians(), 100f64.to_radians()).unwrap();
+    let views: Vec<DVec3> = (0..4096)
+        .map(|k| {
+            let z = 1.0 - (k as f64 + 0.5) / 4096.0;
+            let phi = k as f64 * 2.399_963_229_728_653;
+            let r = (1.0 - z * z).sqrt();
+            DVec3::new(r * phi.sin(), r * phi.cos(), z)
+        })
+        .collect();
+    let skies: Vec<RtSky> = [SingleScatterCorrection::Tms, SingleScatterCorrection::None]
+        .into_iter()
+        .map(|c| RtSky::new(site(), sun.into(), bands.clone(), hazy(0.3, 8, c)).unwrap())
+        .collect();
+    let (w0, wp) = (vec![1.0; 8], vec![0.5; 8]);
+    let (mut batch, mut wb) = (StokesBatch::default(), WeightedBatch::default());
+    let mut best = [[f64::INFINITY; 2]; 2]; // [sky][spectral, weighted]
+    let mut sums = [0.0; 2];
+    for _ in 0..40 {
+        for (k, sky) in skies.iter().enumerate() {
+            let t = Instant::now();
+            sky.eval_batch(0.0, &views, &mut batch);
+            best[k][0] = best[k][0].min(t.elapsed().as_secs_f64());
+            let t = Instant::now();
+            sky.eval_batch_weighted(0.0, &views, &w0, &wp, &mut wb);
+            best[k][1] = best[k][1].min(t.elapsed().as_secs_f64());
+            sums[k] = wb.s0.iter().sum::<f64>();
+        }
+    }
+    for (p, name) in ["spectral, 8 bands", "weighted (fused)"].iter().enumerate() {
+        eprintln!(
+            "{name}: tms {:.1} ns / direction, none {:.1} ns / direction, ratio {:.3}",
+            best[0][p] / 4096.0 * 1e9,
+            best[1][p] / 4096.0 * 1e9,
+            best[0][p] / best[1][p]
+        );
+    }
+    assert!(sums[0] != sums[1], "the correction changes the sky");
+}
