@@ -404,9 +404,9 @@ impl TmsBand {
             for n in 0..N_TH {
                 let mut di = a_peak * self.peak[n];
                 let mut db = 0.0;
-                for r in 0..nr {
-                    di += a[r] * self.tail_a1[r][n];
-                    db += a[r] * self.tail_b1[r][n];
+                for ((ar, t1), tb) in a.iter().zip(&self.tail_a1).zip(&self.tail_b1) {
+                    di += ar * t1[n];
+                    db += ar * tb[n];
                 }
                 let o = (j * N_TH + n) * 2;
                 out.data[o] = self.norm * di;
