@@ -12,21 +12,22 @@
 //!
 //! ZIP compression (OpenEXR `ImfZip.cpp`): the block's bytes are split into the even-indexed bytes
 //! followed by the odd-indexed bytes, each byte replaced by its difference to the previous one plus
-//! 128 (mod 256), and the result zlib-compressed (here by `flate2` at its fastest level); a block whose
-//! compressed size is not smaller than its raw size is stored raw (readers tell them apart by size).
+//! 128 (mod 256), and the result zlib-compressed (here by [`crate::zlib_runs`]: runs of period 1
+//! or 2, the NaN region, as deflate matches, the rest stored); a block whose compressed size is not
+//! smaller than its raw size is stored raw (readers tell them apart by size).
 //!
 //! Measured on the default 2048 px sky (84 MB raw; the 21 % outside the horizon is NaN), CPU
-//! seconds per encode on this 2-core machine: this writer ZIPS with `flate2` level 1 (zlib-rs)
-//! 65.4 MB ~0.55 s, no compression 83.9 MB ~0.03 s; the `exr` crate (1.74, miniz level 4) ZIPS
-//! 63.8 MB ~1.9 s, ZIP 60.9 MB ~2.2 s, PIZ 46.9 MB ~1.5 s, RLE 83.9 MB ~0.1 s (`skypol bench
-//! --figure render.exr` for this writer). A hand-written run-only zlib encoder was faster still
-//! (66.3 MB ~0.07 s) but was dropped for the well-kept crate: the render meets its 1 s target
-//! without it.
+//! seconds per encode on this 2-core machine: this writer ZIPS 66.3 MB ~0.07 s, no compression
+//! 83.9 MB ~0.03 s; `flate2` at level 1 (its default miniz_oxide backend) ZIPS 65.4 MB ~0.6 s
+//! (the writer's deflater in between, issue 7 to issue 17: see docs/PERFORMANCE.md); the `exr`
+//! crate (1.74, miniz level 4) ZIPS 63.8 MB ~1.9 s, ZIP 60.9 MB ~2.2 s, PIZ 46.9 MB ~1.5 s, RLE
+//! 83.9 MB ~0.1 s (`skypol bench --figure render.exr` for this writer).
 
 use rayon::prelude::*;
 
 use crate::error::RenderError;
 use crate::map::SkyMap;
+use crate::zlib_runs::zlib_compress_runs;
 
 /// Block compression of the EXR writer (all lossless).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -191,17 +192,6 @@ fn predicted_block(map: &SkyMap, y0: usize, y1: usize, out: &mut Vec<u8>) {
     }
 }
 
-/// zlib (RFC 1950) of `data` at the fastest deflate level (`flate2`; `None` only if the encoder
-/// fails, which writing to a `Vec` does not). The sky's own f32 samples hardly compress: nearly
-/// all the saving is the NaN region outside the horizon, which level 1 finds as well as level 9.
-fn zlib_fast(data: &[u8]) -> Option<Vec<u8>> {
-    use std::io::Write as _;
-    let mut enc =
-        flate2::write::ZlibEncoder::new(Vec::with_capacity(data.len() / 2), flate2::Compression::fast());
-    enc.write_all(data).ok()?;
-    enc.finish().ok()
-}
-
 /// The data of block `k`, compressed as `compression` says (raw if that is not smaller).
 fn encode_block(map: &SkyMap, k: usize, compression: ExrCompression, predicted: &mut Vec<u8>) -> Vec<u8> {
     let lines = compression.lines_per_block();
@@ -210,10 +200,9 @@ fn encode_block(map: &SkyMap, k: usize, compression: ExrCompression, predicted: 
         return raw_block(map, y0, y1);
     }
     predicted_block(map, y0, y1, predicted);
-    match zlib_fast(predicted) {
-        Some(out) if out.len() < predicted.len() => out,
-        _ => raw_block(map, y0, y1),
-    }
+    let mut out = Vec::with_capacity(predicted.len() / 2);
+    zlib_compress_runs(predicted, &mut out);
+    if out.len() < predicted.len() { out } else { raw_block(map, y0, y1) }
 }
 
 /// Encodes `map` with the text attributes `text` (written with the standard ones, sorted by name;

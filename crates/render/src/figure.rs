@@ -1,11 +1,11 @@
 //! Annotated sky-map figures (`radiance.png`, `dop.png`, `aop.png`, and the run's `sky_start.png` /
-//! `sky_end.png`): the sky disc of [`preview_rgba`] on a white canvas with a margin, and around it
+//! `sky_end.png`): the sky disc of [`preview_rgba`](crate::preview::preview_rgba) on a white canvas with a margin, and around it
 //! the text and marks a reader needs to orient in it.
 //!
 //! ## Layout (pixels; `n` = map size, `f = max(n / 32, 11)` the font unit)
 //! * margins (font units): left 2.4, top 3.9, bottom 2.3, right 12 (colour bar and legend);
 //! * the disc's `n x n` square sits at `(left, top)` = [`FigureLayout::disc_origin_px`]; its pixels
-//!   are exactly the colour mapping of the map's channels ([`preview_rgba`]; the EXR is not
+//!   are exactly the colour mapping of the map's channels ([`preview_rgba`](crate::preview::preview_rgba); the EXR is not
 //!   touched), below the horizon white;
 //! * above it: a title (quantity, UTC, site) and a subtitle (the model, cut to the width);
 //! * compass letters N (top), S (bottom), E (left), W (right) outside the disc (east left: the sky
@@ -31,7 +31,7 @@ use crate::fisheye::Fisheye;
 use crate::header::MapHeader;
 use crate::map::SkyMap;
 use crate::plot::{FONT_FAMILY, ensure_font};
-use crate::preview::{AOP_FULL_COLOUR_DOP, Preview, preview_rgba, scale_colour, tone_of};
+use crate::preview::{AOP_FULL_COLOUR_DOP, Preview, scale_colour, sky_row_rgb, tone_of};
 
 /// Zenith angles of the rings, degrees.
 pub const RING_ZENITH_DEG: [f64; 2] = [30.0, 60.0];
@@ -179,21 +179,15 @@ pub fn figure_rgb(
     let lay = FigureLayout::new(n);
     let (w, h) = (lay.width, lay.height);
     let mut buf = vec![255u8; 3 * w * h];
-    // The disc: the preview's pixels, alpha 0 (below the horizon) -> white.
-    let rgba = preview_rgba(map, p);
+    // The disc: the preview's pixels (those of `preview_rgba`, coloured straight into the
+    // canvas), below the horizon white.
+    let tone = if p == Preview::Radiance { tone_of(map) } else { (0.0, 0.0) };
     let fe = Fisheye::new(n);
     buf.par_chunks_mut(3 * w).enumerate().skip(lay.top).take(n).for_each(|(y, out)| {
         let row = y - lay.top;
-        for col in 0..n {
-            let s = &rgba[4 * (row * n + col)..4 * (row * n + col) + 4];
-            // The test of Fisheye::view_at (a sky pixel has its centre inside the horizon circle),
-            // without the trigonometry.
-            let r = fe.radius_px();
-            let (u, v) = ((col as f64 + 0.5 - r) / r, (row as f64 + 0.5 - r) / r);
-            if u.hypot(v) < 1.0 {
-                out[3 * (lay.left + col)..3 * (lay.left + col) + 3].copy_from_slice(&s[..3]);
-            }
-        }
+        let span = fe.row_span(row);
+        let dst = &mut out[3 * (lay.left + span.start)..3 * (lay.left + span.end)];
+        sky_row_rgb(map, p, tone, row, span, dst);
     });
     // The colour bar (top = t 1).
     let (bx, by, bw, bh) = lay.bar;
@@ -383,6 +377,7 @@ pub fn encode_header_figure_png(
 mod tests {
     use super::*;
     use crate::map::dop_aop;
+    use crate::preview::preview_rgba;
 
     fn map(n: usize) -> SkyMap {
         SkyMap::from_views(n, |_, _, v| {

@@ -113,6 +113,30 @@ impl Fisheye {
         cols.splice(0..0, mirrored.iter().map(|m| m.1));
     }
 
+    /// The columns of image row `row` whose pixel centres lie inside the horizon circle (the
+    /// pixels [`Fisheye::view_of_pixel`] gives a view for), as one range, found with the same test
+    /// by bisection over the right half (the distance from the centre grows with `|u|`, as
+    /// [`Fisheye::row_views`] relies on) and mirrored to the left: `log2(n)` tests instead of `n`.
+    pub fn row_span(&self, row: usize) -> std::ops::Range<usize> {
+        let n = self.size_px;
+        let mid = n / 2;
+        let inside = |col: usize| {
+            let r = self.radius_px();
+            let (u, v) = ((col as f64 + 0.5 - r) / r, (row as f64 + 0.5 - r) / r);
+            u.hypot(v) < 1.0
+        };
+        // First column at or right of the middle that is outside (n if none).
+        let (mut lo, mut hi) = (mid, n);
+        while lo < hi {
+            let m = lo + (hi - lo) / 2;
+            if inside(m) { lo = m + 1 } else { hi = m }
+        }
+        let end = lo;
+        // Column n - 1 - c mirrors c; an empty right half leaves the row empty.
+        let start = n - end;
+        if start >= end { end..end } else { start..end }
+    }
+
     /// The views of row `size - 1 - row` from those of row `row` ([`Fisheye::row_views`]): the
     /// mirror image `(x, -y, z)`, same columns.
     pub fn mirror_rows(views: &[DVec3], out: &mut Vec<DVec3>) {
@@ -214,6 +238,21 @@ mod tests {
                 for (v, c) in mirrored.iter().zip(&cols) {
                     let w = f.view_of_pixel(*c, n - 1 - row).unwrap();
                     assert_eq!(bits(*v), bits(w), "n={n} mirrored row of {row}, col {c}");
+                }
+            }
+        }
+    }
+
+    /// The span of every row is exactly the set of columns with a view, for odd and even sizes.
+    #[test]
+    fn row_span_is_the_set_of_sky_pixels() {
+        for n in (1..=70).chain([255, 256, 511, 512, 1023, 1024, 2047, 2048, 4096]) {
+            let f = Fisheye::new(n);
+            for row in 0..n {
+                let span = f.row_span(row);
+                for col in 0..n {
+                    let sky = f.view_of_pixel(col, row).is_some();
+                    assert_eq!(span.contains(&col), sky, "n={n} row={row} col={col} span={span:?}");
                 }
             }
         }

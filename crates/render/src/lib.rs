@@ -51,6 +51,7 @@ mod map_kernel;
 pub mod plot;
 pub mod preview;
 pub mod products;
+mod zlib_runs;
 
 pub use error::RenderError;
 pub use exr_io::{CHANNEL_NAMES, decode_exr, encode_exr};

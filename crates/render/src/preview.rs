@@ -88,7 +88,42 @@ fn pixel_colour(p: Preview, t: f64, dop: f32) -> [u8; 3] {
         return c;
     }
     let w = if dop.is_nan() { 0.0 } else { (f64::from(dop) / AOP_FULL_COLOUR_DOP).clamp(0.0, 1.0) };
-    c.map(|v| (127.5 + w * (f64::from(v) - 127.5)).round() as u8)
+    c.map(|v| round_u8(127.5 + w * (f64::from(v) - 127.5)))
+}
+
+/// `x.round() as u8` for `x` in `[0, 255]`, bit for bit, without the library call (the baseline
+/// target has no rounding instruction): the truncation is exact there, and so is `x - trunc(x)`,
+/// so half-way cases round away from zero as `f64::round` does. Other `x` take `f64::round`.
+#[inline]
+fn round_u8(x: f64) -> u8 {
+    if (0.0..=255.0).contains(&x) {
+        let i = x as u8;
+        if x - f64::from(i) >= 0.5 { i + 1 } else { i }
+    } else {
+        x.round() as u8
+    }
+}
+
+/// The colours of the sky pixels `cols` of image row `row` (RGB, 3 bytes each, into `out`): the
+/// preview's colour where the channel is a number, black where it is NaN, as the disc of
+/// [`preview_rgba`] (without its alpha); `tone` from [`tone_of`] (radiance only).
+pub(crate) fn sky_row_rgb(
+    map: &SkyMap,
+    p: Preview,
+    tone: (f64, f64),
+    row: usize,
+    cols: std::ops::Range<usize>,
+    out: &mut [u8],
+) {
+    let n = map.size_px;
+    for (col, px) in cols.zip(out.chunks_exact_mut(3)) {
+        let i = row * n + col;
+        let c = match scale_of(p, map, i, tone) {
+            Some(t) => pixel_colour(p, t, map.dop[i]),
+            None => [0, 0, 0],
+        };
+        px.copy_from_slice(&c);
+    }
 }
 
 /// RGBA8 pixels of a preview (row-major, `4 * n * n` bytes).
@@ -238,6 +273,27 @@ mod tests {
             assert!((f64::from(h[k]) - want).abs() <= 0.5, "{h:?} vs {c:?}");
         }
         assert_eq!(pixel_colour(Preview::Dop, t, 0.0), scale_colour(Preview::Dop, t));
+    }
+
+    /// The rounding without the library call is `f64::round` for every colour mix the AoP
+    /// preview makes (all 256 channel values x a fine grid of weights) and at the half-way points.
+    #[test]
+    fn round_u8_is_round() {
+        for v in 0..=255u8 {
+            for k in 0..=4096 {
+                let x = 127.5 + f64::from(k) / 4096.0 * (f64::from(v) - 127.5);
+                assert_eq!(round_u8(x), x.round() as u8, "{x}");
+            }
+        }
+        for k in 0..=510 {
+            let x = f64::from(k) * 0.5;
+            for y in [x, f64::from_bits(x.to_bits().saturating_sub(1)), f64::from_bits(x.to_bits() + 1)] {
+                assert_eq!(round_u8(y), y.round() as u8, "{y}");
+            }
+        }
+        for x in [-0.4, -1.0, 255.4, 255.6, 1e9, f64::NAN] {
+            assert_eq!(round_u8(x), x.round() as u8, "{x}");
+        }
     }
 
     #[test]
