@@ -81,59 +81,9 @@ pub fn viridis(t: f64) -> [u8; 3] {
 }
 
 /// Cyclic colour for `t` (period 1; any real `t`), as 8-bit sRGB.
-///
-/// Bit for bit `to_u8((0.5 + 0.5 cos(2 pi (t - j / 3))) as f32)` with the library cosine, at a
-/// fraction of its cost: the cosine is first read from a table ([`table_cos`], error below
-/// [`TABLE_COS_BOUND`]); the channel is monotone in the cosine, so where both ends of
-/// `table value -+ bound` give the same byte, that byte is the library cosine's. Only the
-/// remaining few (about 0.3 % of channels, within the bound of a step of the byte) call the
-/// library cosine.
 pub fn cyclic(t: f64) -> [u8; 3] {
     let t = if t.is_finite() { t.rem_euclid(1.0) } else { 0.0 };
-    [0.0, 1.0, 2.0].map(|j: f64| {
-        let a = std::f64::consts::TAU * (t - j / 3.0);
-        let c = table_cos(a);
-        let (lo, hi) = (cyclic_byte(c - TABLE_COS_BOUND), cyclic_byte(c + TABLE_COS_BOUND));
-        if lo == hi { lo } else { cyclic_byte(a.cos()) }
-    })
-}
-
-/// The byte of a cyclic channel whose cosine is `c` (monotone in `c`: every step rounds or clamps
-/// monotonically).
-#[inline(always)]
-fn cyclic_byte(c: f64) -> u8 {
-    to_u8((0.5 + 0.5 * c) as f32)
-}
-
-/// Intervals of the cosine table over one period.
-const COS_TABLE_N: usize = 1024;
-
-/// A bound of `|table_cos(a) - cos(a)|` for `|a| <= 8`: linear interpolation between exact nodes
-/// `h = 2 pi / 1024` apart errs by at most `h^2 / 8 = 4.71e-6` (the second derivative of the
-/// cosine is at most 1), the nodes, the argument scaling and the interpolation's arithmetic add
-/// below `1e-13`, the library cosine differs from the true one by under an ulp. Twice the sum.
-pub(crate) const TABLE_COS_BOUND: f64 = 1e-5;
-
-/// `cos(2 pi k / COS_TABLE_N)`, `k = 0..=COS_TABLE_N`.
-fn cos_table() -> &'static [f64; COS_TABLE_N + 1] {
-    static TABLE: std::sync::OnceLock<[f64; COS_TABLE_N + 1]> = std::sync::OnceLock::new();
-    TABLE.get_or_init(|| {
-        std::array::from_fn(|k| (std::f64::consts::TAU * k as f64 / COS_TABLE_N as f64).cos())
-    })
-}
-
-/// `cos(a)` for `|a| <= 8` by linear interpolation in [`cos_table`] (error below
-/// [`TABLE_COS_BOUND`]).
-#[inline]
-pub(crate) fn table_cos(a: f64) -> f64 {
-    let x = a * (COS_TABLE_N as f64 / std::f64::consts::TAU);
-    // Periodic: shift into [0, n) (|x| <= 8 n / 2 pi < 2 n for |a| <= 8).
-    let x = if x < 0.0 { x + 2.0 * COS_TABLE_N as f64 } else { x };
-    let k = x as usize; // floor (x >= 0)
-    let f = x - k as f64;
-    let k = k % COS_TABLE_N;
-    let tab = cos_table();
-    tab[k] + (tab[k + 1] - tab[k]) * f
+    [0.0, 1.0, 2.0].map(|j: f64| to_u8((0.5 + 0.5 * (std::f64::consts::TAU * (t - j / 3.0)).cos()) as f32))
 }
 
 /// Logarithmic tone mapping of radiance `l` against the maximum `l_max` over [`RADIANCE_DECADES`]
@@ -224,65 +174,6 @@ mod tests {
         }
         // Distinct colours a quarter period apart.
         assert_ne!(cyclic(0.0), cyclic(0.25));
-    }
-
-    /// The library-cosine definition of the wheel, kept as the reference.
-    fn cyclic_reference(t: f64) -> [u8; 3] {
-        let t = if t.is_finite() { t.rem_euclid(1.0) } else { 0.0 };
-        [0.0, 1.0, 2.0]
-            .map(|j: f64| to_u8((0.5 + 0.5 * (std::f64::consts::TAU * (t - j / 3.0)).cos()) as f32))
-    }
-
-    /// The table cosine stays inside half its stated bound over every argument the wheel makes
-    /// (the bound itself is the interpolation error `h^2 / 8` plus rounding, doubled).
-    #[test]
-    fn table_cosine_is_within_its_bound() {
-        let mut worst: f64 = 0.0;
-        for k in 0..=2_000_000 {
-            let a = -4.3 + 10.7 * f64::from(k) / 2_000_000.0;
-            worst = worst.max((table_cos(a) - a.cos()).abs());
-        }
-        let h = std::f64::consts::TAU / COS_TABLE_N as f64;
-        assert!(worst <= h * h / 8.0 * 1.0001 && worst < 0.5 * TABLE_COS_BOUND, "{worst:e}");
-    }
-
-    /// The wheel with the table is the library-cosine wheel byte for byte: on a fine grid, at
-    /// every f32 AoP the renderer can store near the places where a byte changes, and at odd
-    /// inputs.
-    #[test]
-    fn cyclic_equals_the_library_cosine_wheel() {
-        let mut ts: Vec<f64> = (0..=1_000_000).map(|i| f64::from(i) / 1_000_000.0).collect();
-        // The steps of every channel (bisection on the reference between grid points that
-        // differ), and the values next to them.
-        let grid: Vec<f64> = (0..=20_000).map(|i| f64::from(i) / 20_000.0).collect();
-        for w in grid.windows(2) {
-            for ch in 0..3 {
-                let (mut lo, mut hi) = (w[0], w[1]);
-                if cyclic_reference(lo)[ch] == cyclic_reference(hi)[ch] {
-                    continue;
-                }
-                for _ in 0..60 {
-                    let m = 0.5 * (lo + hi);
-                    if cyclic_reference(m)[ch] == cyclic_reference(lo)[ch] { lo = m } else { hi = m }
-                }
-                for x in [lo, hi] {
-                    ts.extend([
-                        x,
-                        f64::from_bits(x.to_bits() + 1),
-                        f64::from_bits(x.to_bits().saturating_sub(1)),
-                    ]);
-                }
-            }
-        }
-        // What the AoP preview passes: t = (aop + pi/2) / pi for f32 AoPs.
-        for k in 0..200_000u32 {
-            let aop = (-std::f32::consts::FRAC_PI_2) + std::f32::consts::PI * k as f32 / 200_000.0;
-            ts.push((f64::from(aop) + std::f64::consts::FRAC_PI_2) / std::f64::consts::PI);
-        }
-        ts.extend([-1.0, -0.0, 1.5, -7.25, 1e9, f64::NAN, f64::INFINITY, f64::NEG_INFINITY, 1e-300]);
-        for t in ts {
-            assert_eq!(cyclic(t), cyclic_reference(t), "t = {t:e}");
-        }
     }
 
     #[test]

@@ -12,7 +12,7 @@
 //!
 //! ZIP compression (OpenEXR `ImfZip.cpp`): the block's bytes are split into the even-indexed bytes
 //! followed by the odd-indexed bytes, each byte replaced by its difference to the previous one plus
-//! 128 (mod 256), and the result zlib-compressed (here by [`crate::zlib_runs`]: runs of period 1
+//! 128 (mod 256), and the result zlib-compressed (here by the crate's `zlib_runs` module: runs of period 1
 //! or 2, the NaN region, as deflate matches, the rest stored); a block whose compressed size is not
 //! smaller than its raw size is stored raw (readers tell them apart by size).
 //!

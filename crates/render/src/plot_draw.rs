@@ -111,6 +111,36 @@ fn legend_layout(
     (entry_w, per_row, h.min(height_px / 3))
 }
 
+/// Cuts `s` to at most `max_chars` characters, with an ellipsis when cut.
+fn cut_to(s: &str, max_chars: usize) -> String {
+    if s.chars().count() <= max_chars {
+        return s.to_string();
+    }
+    let mut t: String = s.chars().take(max_chars.saturating_sub(1)).collect();
+    t.push('\u{2026}');
+    t
+}
+
+/// The legend's entries and notes cut (with an ellipsis) to what fits in one line of the figure's
+/// width at the character width [`legend_layout`] assumes, so that a long label neither runs off
+/// the canvas nor over the next column.
+fn fitted_legend(
+    entries: Vec<LegendEntry>,
+    notes: Vec<String>,
+    width_px: u32,
+    sc: Scale,
+) -> (Vec<LegendEntry>, Vec<String>) {
+    // An entry is its swatch (40 px at scale 1) and its label; a note starts 10 px in.
+    let fit = |px: f64, font: f64| ((px.max(0.0) / (0.6 * font)) as usize).max(4);
+    let label_px = f64::from(width_px) - 40.0 * sc.k.max(0.5) - 10.0;
+    let entries = entries
+        .into_iter()
+        .map(|(name, c, st)| (cut_to(&name, fit(label_px, sc.font(13.0))), c, st))
+        .collect();
+    let notes = notes.iter().map(|n| cut_to(n, fit(f64::from(width_px) - 20.0, sc.font(12.0)))).collect();
+    (entries, notes)
+}
+
 type Area<'a> = DrawingArea<BitMapBackend<'a>, plotters::coord::Shift>;
 
 fn draw_err(e: &dyn std::fmt::Display) -> RenderError {
@@ -299,9 +329,12 @@ fn draw_figure(fig: &PanelFigure, width_px: u32, height_px: u32) -> Result<Vec<u
     let err = |e: &dyn std::fmt::Display| draw_err(e);
     let sc = Scale::new(width_px, height_px);
     let plots: Vec<&LinePlot> = fig.panels.iter().collect();
-    let entries = legend_entries(&plots);
-    let notes: Vec<String> =
-        fig.notes.iter().chain(fig.panels.iter().flat_map(|p| p.notes.iter())).cloned().collect();
+    let (entries, notes) = fitted_legend(
+        legend_entries(&plots),
+        fig.notes.iter().chain(fig.panels.iter().flat_map(|p| p.notes.iter())).cloned().collect(),
+        width_px,
+        sc,
+    );
     let (entry_w, per_row, legend_h) = legend_layout(&entries, notes.len(), width_px, height_px, sc);
     // Shared ranges: the union of every panel's data.
     let all_x: Vec<f64> = fig.panels.iter().flat_map(x_extent).collect();
@@ -390,4 +423,31 @@ pub fn render_small_multiples_png(
 #[cfg(test)]
 pub(super) fn y_extent_for_tests(plot: &LinePlot) -> Vec<f64> {
     y_extent(plot)
+}
+
+#[cfg(test)]
+mod legend_tests {
+    use super::*;
+
+    /// A label or note longer than the figure is cut to the width (with an ellipsis), so that its
+    /// legend column fits the canvas; short ones are kept as they are.
+    #[test]
+    fn long_legend_labels_are_cut_to_the_width() {
+        for (w, h) in [(640u32, 400u32), (1200, 800), (320, 240)] {
+            let sc = Scale::new(w, h);
+            let long = "calibrated WLS with every unit of the array and a very long description ".repeat(5);
+            let entries = vec![
+                ("short".to_string(), Some(0), SeriesStyle::Line),
+                (long.clone(), Some(1), SeriesStyle::Line),
+            ];
+            let (fitted, notes) = fitted_legend(entries, vec![long.clone(), "a note".into()], w, sc);
+            assert_eq!(fitted[0].0, "short");
+            assert_eq!(notes[1], "a note");
+            assert!(fitted[1].0.ends_with('\u{2026}') && notes[0].ends_with('\u{2026}'));
+            let (entry_w, per_row, _) = legend_layout(&fitted, notes.len(), w, h, sc);
+            assert!(entry_w <= w && per_row >= 1, "{w}: entry {entry_w}");
+            let note_px = notes[0].chars().count() as f64 * 0.6 * sc.font(12.0);
+            assert!(note_px <= f64::from(w) - 20.0 + 1e-9, "{w}: note {note_px}");
+        }
+    }
 }
