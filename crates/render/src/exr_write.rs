@@ -17,7 +17,8 @@
 //! smaller than its raw size is stored raw (readers tell them apart by size).
 //!
 //! Measured on the default 2048 px sky (84 MB raw; the 21 % outside the horizon is NaN), CPU
-//! seconds per encode on this 2-core machine: this writer ZIPS 66.3 MB ~0.07 s, no compression
+//! seconds per encode on this 2-core machine: this writer ZIPS 66.3 MB ~0.07 s (0.13-0.16 s on
+//! 2026-12-23 with the machine loaded, issue 17), no compression
 //! 83.9 MB ~0.03 s; `flate2` at level 1 (its default miniz_oxide backend) ZIPS 65.4 MB ~0.6 s
 //! (the writer's deflater in between, issue 7 to issue 17: see docs/PERFORMANCE.md); the `exr`
 //! crate (1.74, miniz level 4) ZIPS 63.8 MB ~1.9 s, ZIP 60.9 MB ~2.2 s, PIZ 46.9 MB ~1.5 s, RLE
