@@ -89,8 +89,10 @@ def main():
                            check=True, capture_output=True)
             fig = [x for x in json.loads(f.read_text())["figures"] if x["name"] == "sky.rayleigh_1band"][0]
             bench_rate = fig.get("value", fig.get("rate"))
-    # Rounds alternate the Rust loop and each Python variant on the same 1 M directions, so that
-    # a change of the machine's load hits both; the ratio is the median of the rounds' ratios.
+    # Pairs alternate one pass of the Rust loop over the 1 M directions and one Python call on
+    # the same directions, so that a change of the machine's load hits both; each ratio is the
+    # median of the pairs' ratios. Wall time, and process CPU time (all threads: robust to other
+    # processes taking the cores, as memory stalls and page faults are counted in it).
     nat = sky.stokes(dirs, t, basis="native")
     mer = sky.stokes(dirs, t)
     variants = {
@@ -98,31 +100,40 @@ def main():
         "basis='native', out=": lambda: sky.stokes(dirs, t, basis="native", out=nat[0], basis_out=nat[1]),
         "basis='meridian'": lambda: sky.stokes(dirs, t),
         "basis='meridian', out=": lambda: sky.stokes(dirs, t, out=mer),
+        "_rust_rate(store=True)": lambda: sky._rust_rate(dirs, t, 0.0, store=True),
     }
-    rust_rates, store_rates = [], []
-    rates, ratios = {k: [] for k in variants}, {k: [] for k in variants}
-    for _ in range(7):
-        store_rates.append(sky._rust_rate(dirs, t, 0.2, store=True))
+
+    def timed(f):
+        w, c = time.perf_counter(), time.process_time()
+        f()
+        return time.perf_counter() - w, time.process_time() - c
+
+    pairs = 15
+    rust_w, rust_c = [], []
+    ratio_w, ratio_c = {k: [] for k in variants}, {k: [] for k in variants}
+    rate_w = {k: [] for k in variants}
+    for _ in range(pairs):
         for k, f in variants.items():
-            rust = sky._rust_rate(dirs, t, 0.2)
-            med, _ = best_of(f, 3)
-            rust_rates.append(rust)
-            rates[k].append(n / med)
-            ratios[k].append(n / med / rust)
-    rust = statistics.median(rust_rates)
-    print("2. 1 M directions (Rayleigh, 1 band), directions per second (medians of 7 alternating rounds):")
-    print(f"   Rust, this sky and these directions (Sky._rust_rate, eval_batch only): {rust / 1e6:6.1f} M/s")
+            rw, rc = timed(lambda: sky._rust_rate(dirs, t, 0.0))
+            pw, pc = timed(f)
+            rust_w.append(n / rw)
+            rust_c.append(n / rc)
+            rate_w[k].append(n / pw)
+            ratio_w[k].append(rw / pw)
+            ratio_c[k].append(rc / pc)
+    med = statistics.median
+    print(f"2. 1 M directions (Rayleigh, 1 band), directions per second, {pairs} alternating pairs per line"
+          " (wall-time ratio, its range over the pairs, and CPU-time ratio: medians of the pairs):")
+    print(f"   Rust, this sky and these directions (Sky._rust_rate, eval_batch only): {med(rust_w) / 1e6:6.1f} M/s"
+          f" ({med(rust_c) / 1e6:.1f} M per CPU-second)")
     if bench_rate:
         print(f"   skypol bench sky.rayleigh_1band (its own sky and directions):           {bench_rate / 1e6:6.1f} M/s")
-    store = statistics.median(store_rates)
-    print(f"   Rust, storing the whole output as stokes(basis='native') does (store=True): {store / 1e6:6.1f} M/s"
-          f" = {store / rust:.0%} of the Rust rate")
     for k in variants:
-        rate, ratio = statistics.median(rates[k]), statistics.median(ratios[k])
-        line = f"   Sky.stokes(dirs, t, {k:24}): {rate / 1e6:6.1f} M/s = {ratio:4.0%} of the Rust rate"
-        line += f" (rounds {min(ratios[k]):.0%}..{max(ratios[k]):.0%})"
+        what = f"Sky.stokes(dirs, t, {k})" if not k.startswith("_") else f"Rust storing the output, {k}"
+        line = (f"   {what:48}: {med(rate_w[k]) / 1e6:6.1f} M/s = {med(ratio_w[k]):4.0%} of the Rust rate"
+                f" (pairs {min(ratio_w[k]):.0%}..{max(ratio_w[k]):.0%}), CPU time {med(ratio_c[k]):4.0%}")
         if bench_rate:
-            line += f", {rate / bench_rate:4.0%} of skypol bench's"
+            line += f", {med(rate_w[k]) / bench_rate:4.0%} of skypol bench's"
         print(line)
 
     default = skypol.Scenario.default()

@@ -16,9 +16,11 @@ use pyo3::prelude::*;
 use pyo3::types::PyString;
 
 mod hardware;
+mod interrupt;
 mod scenario;
 mod sim;
 mod sky;
+mod stokes_out;
 
 pyo3::create_exception!(
     skypol,

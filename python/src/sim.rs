@@ -14,9 +14,10 @@ use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 use skypol_data::io::OutDirPolicy;
 use skypol_sim::columns::{ColumnValues, SampleColumns};
-use skypol_sim::run::{NoProgress, RunOptions};
-use skypol_sim::simulate::SimInput;
+use skypol_sim::run::{NoProgress, RunOptions, clear_interrupt, interrupt_requested, request_interrupt};
+use skypol_sim::simulate::{SimInput, for_each_block};
 
+use crate::interrupt::detach_interruptible;
 use crate::scenario::Scenario;
 use crate::{bad_input, input_error, json_to_py, path_arg, run_error};
 
@@ -28,7 +29,26 @@ use crate::{bad_input, input_error, json_to_py, path_arg, run_error};
 fn simulate<'py>(py: Python<'py>, scenario: &Scenario, seed: Option<u64>) -> PyResult<Bound<'py, PyDict>> {
     let prep = skypol_sim::scenario::prepare(&scenario.inner, &scenario.source, seed).map_err(input_error)?;
     let t0 = prep.t0_utc;
-    let cols = py.detach(|| SampleColumns::of_run(&SimInput::of(&prep), t0));
+    // `SampleColumns::of_run`'s loop, stopping after the block in progress on Ctrl-C.
+    let cols = detach_interruptible(
+        py,
+        false,
+        || {},
+        |cancel| {
+            let input = SimInput::of(&prep);
+            let n = input.sampling.n_samples.min(1 << 24) as usize;
+            let mut c = SampleColumns::with_capacity(input.sensor.n_units(), n);
+            let _ = for_each_block(
+                &input,
+                |r| r.clone(),
+                |_, block| -> Result<(), ()> {
+                    block.iter().for_each(|r| c.push(r, t0));
+                    if cancel.is_set() { Err(()) } else { Ok(()) }
+                },
+            );
+            c
+        },
+    )?;
     let d = PyDict::new(py);
     for c in cols.into_columns() {
         let name = c.spec.name;
@@ -58,7 +78,10 @@ fn run<'py>(
     let out = path_arg(out_dir, "out_dir")?;
     let policy = if force { OutDirPolicy::Overwrite } else { OutDirPolicy::RefuseNonEmpty };
     let (sc, source) = (&scenario.inner, scenario.source.as_str());
-    let value = py.detach(|| {
+    // On Ctrl-C the run is asked to stop (`request_interrupt`, as the CLI's signal handler): it
+    // finishes the block it is writing, removes its partial files and returns; then the stop is
+    // withdrawn for the next run of this process.
+    let value = detach_interruptible(py, false, request_interrupt, |_| {
         let opts = RunOptions { policy, seed, progress: &NoProgress, resumable: false };
         if sc.sweep.is_some() {
             let shard = skypol_sim::sweep::Shard::all();
@@ -70,7 +93,10 @@ fn run<'py>(
                 .map(|s| serde_json::to_value(&s).unwrap_or(serde_json::Value::Null))
         }
     });
-    let value = value.map_err(run_error)?;
+    if interrupt_requested() {
+        clear_interrupt();
+    }
+    let value = value?.map_err(run_error)?;
     if value.is_null() {
         return Err(bad_input("internal: the summary did not serialise"));
     }

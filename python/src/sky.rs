@@ -14,15 +14,18 @@ use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyTuple};
 use rayon::prelude::*;
 use skypol_polar::{LightField, StokesBatch};
-use skypol_render::map::meridian_stokes;
 
+use crate::interrupt::{Cancel, detach_interruptible};
 use crate::scenario::Scenario;
+use crate::stokes_out::{OutPtr, StokesOut, dvec3_as_f64, dvec4_as_f64, store_copy};
 use crate::{bad_input, f64_array, input_error};
 
 /// Directions per `eval_batch` call (as `skypol bench`'s `sky.*` figures).
 const BATCH: usize = 4096;
 /// Smallest and largest map size, pixels (as `skypol render --size`).
 const SIZE_RANGE_PX: (usize, usize) = (16, 8192);
+/// Directions up to which a call runs without signal checks (`interrupt`): about a millisecond.
+const INTERRUPTIBLE_DIRS: usize = 1 << 16;
 /// Largest accepted `| |v| - 1 |` of a direction.
 const UNIT_TOLERANCE: f64 = 1e-9;
 
@@ -87,61 +90,37 @@ impl Sky {
 
 /// Evaluates `views` in parallel batches; `write(batch, views, start)` stores one batch's output.
 /// Returns the index of the first direction that is not a unit vector, if any (each batch is
-/// checked just before its evaluation, while it is in cache; the output is then incomplete and
-/// the caller raises).
+/// checked as it is evaluated; the output is then incomplete and the caller raises). A batch that
+/// starts after `cancel` is set is skipped.
 fn eval_parallel(
     light: &dyn LightField,
     t_unix_s: f64,
     views: &[DVec3],
-    write: &(dyn Fn(&StokesBatch, &[DVec3], usize) + Sync),
+    cancel: &Cancel,
+    write: &(dyn Fn(&mut StokesBatch, &[DVec3], usize) + Sync),
 ) -> Option<usize> {
     let one = |(c, chunk): (usize, &[DVec3])| {
-        // Branch-free over the batch (vectorises); the position only when one is off.
-        if chunk.iter().fold(false, |bad, v| bad | !is_unit(v)) {
-            return chunk.iter().position(|v| !is_unit(v)).map(|i| c * BATCH + i);
+        if cancel.is_set() {
+            return None;
         }
         OUT.with_borrow_mut(|out| {
             light.eval_batch(t_unix_s, chunk, out);
+            // Checked after the evaluation, with the batch's directions in cache (the light
+            // field's reads from memory overlap its arithmetic; a pass before it would only wait
+            // on memory); branch-free over the batch (vectorises), the position only when one is
+            // off. Such a batch is not written.
+            if chunk.iter().fold(false, |bad, v| bad | !is_unit(v)) {
+                return chunk.iter().position(|v| !is_unit(v)).map(|i| c * BATCH + i);
+            }
             write(out, chunk, c * BATCH);
-        });
-        None
+            None
+        })
     };
     if views.len() <= BATCH {
         // One batch: on this thread (waking the pool costs more than a small batch).
         return one((0, views));
     }
     views.par_chunks(BATCH).enumerate().filter_map(one).min()
-}
-
-/// A raw output pointer that worker threads write disjoint ranges of.
-#[derive(Clone, Copy)]
-struct OutPtr(*mut f64);
-// SAFETY: every batch writes only its own rows (disjoint ranges of one allocation that outlives
-// the parallel loop).
-unsafe impl Send for OutPtr {}
-unsafe impl Sync for OutPtr {}
-
-/// `f64`s in groups of 4 as `DVec4`s (same layout, asserted above).
-fn as_dvec4_mut(v: &mut [f64]) -> &mut [DVec4] {
-    // SAFETY: DVec4 is 4 f64 with the alignment of f64; the length is a multiple of 4.
-    unsafe { std::slice::from_raw_parts_mut(v.as_mut_ptr().cast::<DVec4>(), v.len() / 4) }
-}
-
-/// `DVec3`s as their `f64`s.
-fn dvec3_as_f64(v: &[DVec3]) -> &[f64] {
-    // SAFETY: DVec3 is 3 f64 with the alignment of f64 (asserted above).
-    unsafe { std::slice::from_raw_parts(v.as_ptr().cast::<f64>(), v.len() * 3) }
-}
-
-impl OutPtr {
-    /// Rows `start..start + m` (of `width` floats) as one mutable slice.
-    ///
-    /// # Safety
-    /// The rows are in bounds and no other thread touches them while the slice lives.
-    #[allow(clippy::mut_from_ref)]
-    unsafe fn rows(&self, start: usize, m: usize, width: usize) -> &mut [f64] {
-        unsafe { std::slice::from_raw_parts_mut(self.0.add(start * width), m * width) }
-    }
 }
 
 /// A caller's output array: float64, C-contiguous, writeable, of `shape`.
@@ -211,7 +190,6 @@ impl Sky {
         let light = self.light_at(py, t_unix_s)?;
         let n = arr.shape()[0];
         let nb = light.bands().len();
-        let per_dir = if bands == Bands::Spectral { nb } else { 1 };
         let ro = arr.readonly();
         let flat = ro.as_slice()?;
         // SAFETY: `flat` is 3 n contiguous f64 (checked shape), laid out as n DVec3 (asserted above).
@@ -243,50 +221,21 @@ impl Sky {
             None => None,
         };
         let weights = light.bands().weights_nm().to_vec();
-        let width = 4 * per_dir;
-        let write = |batch: &StokesBatch, chunk: &[DVec3], start: usize| {
-            let m = chunk.len();
-            // SAFETY: rows start..start + m belong to this batch only.
-            let rows = unsafe { out_ptr.rows(start, m, width) };
-            let out4 = as_dvec4_mut(rows);
-            match (bands, native) {
-                (Bands::Integrated, false) => {
-                    for (j, (o, v)) in out4.iter_mut().zip(chunk).enumerate() {
-                        *o = meridian_stokes(*v, batch.basis_x[j], batch.bands_of(j), &weights);
-                    }
-                }
-                (Bands::Spectral, false) => {
-                    for (j, (o, v)) in out4.chunks_exact_mut(nb).zip(chunk).enumerate() {
-                        for (ob, sb) in o.iter_mut().zip(batch.bands_of(j)) {
-                            *ob = meridian_stokes(*v, batch.basis_x[j], std::slice::from_ref(sb), &[1.0]);
-                        }
-                    }
-                }
-                // The band sum of `meridian_stokes`, without its rotation.
-                (Bands::Integrated, true) if nb == 1 => {
-                    let w = weights[0];
-                    for (o, sb) in out4.iter_mut().zip(&batch.s[..m]) {
-                        *o = DVec4::ZERO + *sb * w;
-                    }
-                }
-                (Bands::Integrated, true) => {
-                    for (j, o) in out4.iter_mut().enumerate() {
-                        let mut q = DVec4::ZERO;
-                        for (sb, w) in batch.bands_of(j).iter().zip(&weights) {
-                            q += *sb * *w;
-                        }
-                        *o = q;
-                    }
-                }
-                (Bands::Spectral, true) => out4.copy_from_slice(&batch.s[..m * nb]),
-            }
-            if let Some(b) = basis_ptr {
-                // SAFETY: as above, rows of the (N, 3) basis array.
-                let rows = unsafe { b.rows(start, m, 3) };
-                rows.copy_from_slice(dvec3_as_f64(&batch.basis_x[..m]));
-            }
+        let writer = StokesOut {
+            spectral: bands == Bands::Spectral,
+            native,
+            weights_nm: &weights,
+            out: out_ptr,
+            basis: basis_ptr,
         };
-        let bad = py.detach(|| eval_parallel(light.as_ref(), t_unix_s, views, &write));
+        let write =
+            |batch: &mut StokesBatch, chunk: &[DVec3], start: usize| writer.write(batch, chunk, start);
+        let bad = detach_interruptible(
+            py,
+            n <= INTERRUPTIBLE_DIRS,
+            || {},
+            |cancel| eval_parallel(light.as_ref(), t_unix_s, views, cancel, &write),
+        )?;
         drop(rw);
         drop(basis_rw);
         if let Some(i) = bad {
@@ -421,8 +370,8 @@ impl Sky {
                             OUT.with_borrow_mut(|out| {
                                 light.eval_batch(t_unix_s, c, out);
                                 let (st, bx) = dst.split_at_mut(c.len() * 4 * nb);
-                                as_dvec4_mut(st).copy_from_slice(&out.s[..c.len() * nb]);
-                                bx.copy_from_slice(dvec3_as_f64(&out.basis_x[..c.len()]));
+                                store_copy(st, dvec4_as_f64(&out.s[..c.len() * nb]));
+                                store_copy(bx, dvec3_as_f64(&out.basis_x[..c.len()]));
                                 out.s.first().map_or(0.0, |s| s.x)
                             })
                         })

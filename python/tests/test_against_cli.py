@@ -252,3 +252,90 @@ def test_run_vs_cli(tmp_path):
     assert load_json(tmp_path / "py" / "summary.json") == ref
     for name in ["samples.csv", "navigation.csv", "calib.json"]:
         assert (tmp_path / "py" / name).read_bytes() == (tmp_path / "cli" / name).read_bytes(), name
+
+
+def test_calibrate_site_vs_cli(turntable_sim, tmp_path):
+    """`calibrate(site=..., utc=... | start_utc=..., t_s=...)` against `skypol calibrate --site
+    --utc-column | --start-utc` on the turntable under the morning sky, to 1e-12; the modelled sun
+    drift changes the result (against the fit without a site)."""
+    d, cols = turntable_sim
+    rot = cols["rotation_deg"] * (math.pi / 180.0)
+    plain = skypol.calibrate(volts(cols), rot)
+    for flags, kwargs in [
+        (["--utc-column", "utc"], {"utc": cols["utc"]}),
+        (["--start-utc", cols["utc"][0]], {"start_utc": cols["utc"][0], "t_s": cols["t_s"]}),
+        (["--utc-column", "utc", "--pressure-hpa", "950", "--temperature-c", "30", "--delta-t-s", "67"],
+         {"utc": cols["utc"], "pressure_hpa": 950.0, "temperature_c": 30.0, "delta_t_s": 67.0}),
+    ]:
+        path = tmp_path / "c.json"
+        cli("calibrate", d / "samples.csv", "--rotation-column", "rotation_deg", "--site", "28.2,112.9,50",
+            *flags, "--out", path, "--quiet")
+        cal = skypol.calibrate(volts(cols), rot, site=(28.2, 112.9, 50.0), source=str(d / "samples.csv"), **kwargs)
+        ref, got = load_json(path), json.loads(cal.to_json())
+        assert ref.pop("data_source")["rotation_column"] == "rotation_deg"
+        assert got.pop("data_source")["path"] == str(d / "samples.csv")
+        calib_equal(got, ref, f"{flags}")
+        shift = np.abs(cal.installation_errors_deg - plain.installation_errors_deg).max()
+        assert shift > 1e-6, f"{flags}: the sun drift changed eps by only {shift:.3e} deg"
+
+
+def test_calibrate_drift_warning_is_the_clis(turntable_sim):
+    """Without a site, rows with t_s get the CLI's warning on the unmodelled sun drift (same text
+    up to the remedy, which names the arguments instead of the flags)."""
+    d, cols = turntable_sim
+    rot = cols["rotation_deg"] * (math.pi / 180.0)
+    err = cli("calibrate", d / "samples.csv", "--rotation-column", "rotation_deg", "--out", d / "w.json").stderr
+    ref = [line for line in err.splitlines() if line.startswith("WARNING")]
+    assert len(ref) == 1
+    with pytest.warns(UserWarning) as w:
+        skypol.calibrate(volts(cols), rot, t_s=cols["t_s"])
+    msgs = [str(x.message) for x in w if str(x.message).startswith("WARNING")]
+    assert len(msgs) == 1
+    assert msgs[0].split("; give ")[0] == ref[0].split("; give ")[0]
+    assert "site=" in msgs[0]
+
+
+def test_stokes_meridian_is_native_rotated():
+    """`basis="meridian"` equals the native output rotated in numpy into the local meridian
+    (docs/CONVENTIONS.md: reference toward the zenith in the plane of the view and the vertical,
+    north at the zenith; rotation angle t from the basis to the meridian about k = -view,
+    S1' = cos 2t S1 + sin 2t S2, S2' = -sin 2t S1 + cos 2t S2), over several parallel batches, a
+    count not a multiple of 4 and the zenith; integrated and per band; into `out=`. (The light
+    fields of the project report in a basis at most rounding away from the meridian, so this
+    checks the rotation near the identity; `python/src/stokes_out_tests.rs` checks it against
+    `meridian_stokes` for arbitrary bases.)"""
+    rng = np.random.default_rng(5)
+    n = 3 * 4096 + 7
+    z = rng.random(n)
+    phi = 2 * np.pi * rng.random(n)
+    dirs = np.column_stack([np.sqrt(1 - z * z) * np.sin(phi), np.sqrt(1 - z * z) * np.cos(phi), z])
+    dirs[5] = (0.0, 0.0, 1.0)
+    sc = skypol.Scenario.default()
+    sky, t = skypol.Sky(sc), sc.start_unix_s
+    nat, bx = sky.stokes(dirs, t, basis="native")
+    nat_b, bx_b = sky.stokes(dirs, t, bands="spectral", basis="native")
+    assert np.array_equal(bx, bx_b)
+    v = dirs / np.linalg.norm(dirs, axis=1)[:, None]
+    m = np.array([0.0, 0.0, 1.0]) - v * v[:, 2:3]
+    norm = np.linalg.norm(m, axis=1)
+    m = np.where(norm[:, None] < 1e-12, np.array([0.0, 1.0, 0.0]), m / np.maximum(norm, 1e-300)[:, None])
+    k = -dirs
+    ang = np.arctan2(np.einsum("nk,nk->n", m, np.cross(k, bx)), np.einsum("nk,nk->n", m, bx))
+    c2, s2 = np.cos(2 * ang), np.sin(2 * ang)
+
+    def rotated(s):
+        out = s.copy()
+        cc, ss = (c2, s2) if s.ndim == 2 else (c2[:, None], s2[:, None])
+        out[..., 1] = cc * s[..., 1] + ss * s[..., 2]
+        out[..., 2] = -ss * s[..., 1] + cc * s[..., 2]
+        return out
+
+    mer = sky.stokes(dirs, t)
+    buf = np.full_like(mer, np.nan)
+    assert sky.stokes(dirs, t, out=buf) is buf and np.array_equal(buf, mer)
+    scale = np.abs(nat[:, 0]).max()
+    assert np.abs(mer - rotated(nat)).max() <= 1e-12 * scale
+    spec = sky.stokes(dirs, t, bands="spectral")
+    assert np.abs(spec - rotated(nat_b)).max() <= 1e-12 * np.abs(nat_b[..., 0]).max()
+    # At the zenith the reference is north: the rotation takes the basis onto +y.
+    assert np.abs(mer[5] - rotated(nat)[5]).max() <= 1e-12 * scale

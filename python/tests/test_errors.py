@@ -108,3 +108,41 @@ def test_example_script_runs(tmp_path):
     )
     assert p.returncode == 0, p.stderr
     assert "heading error" in p.stdout
+
+
+def test_stokes_names_the_first_bad_direction_of_many():
+    """In parallel batches the first direction that is not a unit vector is named (two bad ones,
+    in different batches)."""
+    sky = skypol.Sky(skypol.Scenario.default())
+    t = skypol.Scenario.default().start_unix_s
+    dirs = np.tile([0.0, 0.6, 0.8], (20000, 1))
+    dirs[17001] = (0.0, 0.0, 2.0)
+    dirs[9000] = (0.0, 0.0, 0.5)
+    with pytest.raises(ValueError, match=r"dirs_enu\[9000\] = \(0, 0, 0.5\): not a unit vector"):
+        sky.stokes(dirs, t)
+
+
+def test_calibrate_site_errors():
+    v = np.ones((4, 3))
+    rot = np.zeros(4)
+    utc = ["2014-06-21T02:00:00Z"] * 4
+    with pytest.raises(ValueError, match="need site="):
+        skypol.calibrate(v, rot, utc=utc)
+    with pytest.raises(ValueError, match="the time: give utc="):
+        skypol.calibrate(v, rot, site=(28.2, 112.9))
+    with pytest.raises(ValueError, match="not both"):
+        skypol.calibrate(v, rot, site=(28.2, 112.9), utc=utc, start_utc=utc[0], t_s=np.arange(4.0))
+    with pytest.raises(ValueError, match="site: need"):
+        skypol.calibrate(v, rot, site=(28.2,), utc=utc)
+    with pytest.raises(ValueError, match=r"site \[95.0, 112.9\]"):
+        skypol.calibrate(v, rot, site=(95.0, 112.9), utc=utc)
+    with pytest.raises(ValueError, match="start_utc needs t_s"):
+        skypol.calibrate(v, rot, site=(28.2, 112.9), start_utc=utc[0])
+    with pytest.raises(ValueError, match=r"utc\[1\]"):
+        skypol.calibrate(v, rot, site=(28.2, 112.9), utc=[utc[0], "noon"] + utc[2:])
+    with pytest.raises(ValueError, match="utc: 3 values; need 4"):
+        skypol.calibrate(v, rot, site=(28.2, 112.9), utc=utc[:3])
+    with pytest.raises(ValueError, match="delta_t_s"):
+        skypol.calibrate(v, rot, site=(28.2, 112.9), utc=utc, delta_t_s=math.inf)
+    with pytest.raises(ValueError, match=r"t_s\[2\] = NaN: not a finite number"):
+        skypol.calibrate(v, rot, t_s=[0.0, 1.0, math.nan, 3.0])

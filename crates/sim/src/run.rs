@@ -72,6 +72,12 @@ pub fn interrupt_requested() -> bool {
     INTERRUPT.load(Ordering::SeqCst)
 }
 
+/// Withdraws a stop asked for with [`request_interrupt`], so that the next [`run_scenario`] of
+/// this process runs (a caller that goes on after an interrupted run, e.g. the Python package).
+pub fn clear_interrupt() {
+    INTERRUPT.store(false, Ordering::SeqCst);
+}
+
 /// Progress reporting for long stages (the CLI shows bars; tests pass [`NoProgress`]).
 pub trait Progress: Sync {
     /// A stage with `total` steps begins.
