@@ -100,7 +100,6 @@ def main():
         "basis='native', out=": lambda: sky.stokes(dirs, t, basis="native", out=nat[0], basis_out=nat[1]),
         "basis='meridian'": lambda: sky.stokes(dirs, t),
         "basis='meridian', out=": lambda: sky.stokes(dirs, t, out=mer),
-        "_rust_rate(store=True)": lambda: sky._rust_rate(dirs, t, 0.0, store=True),
     }
 
     def timed(f):
@@ -129,7 +128,7 @@ def main():
     if bench_rate:
         print(f"   skypol bench sky.rayleigh_1band (its own sky and directions):           {bench_rate / 1e6:6.1f} M/s")
     for k in variants:
-        what = f"Sky.stokes(dirs, t, {k})" if not k.startswith("_") else f"Rust storing the output, {k}"
+        what = f"Sky.stokes(dirs, t, {k})"
         line = (f"   {what:48}: {med(rate_w[k]) / 1e6:6.1f} M/s = {med(ratio_w[k]):4.0%} of the Rust rate"
                 f" (pairs {min(ratio_w[k]):.0%}..{max(ratio_w[k]):.0%}), CPU time {med(ratio_c[k]):4.0%}")
         if bench_rate:

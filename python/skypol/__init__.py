@@ -5,7 +5,7 @@ functions the CLI verb of the same name calls, so results agree with the CLI's f
 1e-12; sky Stokes to the float32 precision that ``sky.exr`` stores). Arrays are float64 (codes and flags integers); shapes are in each docstring and in the
 type stubs (``skypol/_skypol.pyi``). Bad input raises ``ValueError`` with the CLI's message (the
 argument named where the CLI names a flag); a calibration that does not converge raises
-``CalibrationError``. Long calls release the GIL.
+``CalibrationError``. Long calls release the GIL and stop on Ctrl-C (``KeyboardInterrupt``).
 
     import numpy as np
     import skypol

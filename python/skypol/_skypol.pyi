@@ -93,7 +93,8 @@ class Sky:
         into and return (no new allocation: the steady state of a caller that reuses buffers).
 
         Below the horizon: zeros. Raises ``ValueError`` naming the first direction that is not
-        a unit vector (|v| within 1e-9 of 1)."""
+        a unit vector (|v| within 1e-9 of 1). More than 65536 directions: Ctrl-C raises
+        ``KeyboardInterrupt`` within a batch (``out`` is then partly written)."""
     def render(
         self, size: int = 512, t_unix_s: Optional[float] = None, aop_frame: Literal["meridian", "solar"] = "meridian"
     ) -> dict:
@@ -166,7 +167,8 @@ def simulate(scenario: Scenario, seed: Optional[int] = None) -> dict:
     ``sun_elevation_deg``, ``sun_zenith_deg``, ``rotation_deg``, ``flags``; docs/DATA.md sec. 2):
     (N,) float64 arrays (``code*`` uint32, ``flags`` uint32 bit sets, ``utc`` a list of RFC 3339
     strings; sun columns NaN where the CSV is empty). ``seed`` replaces ``sampling.seed`` (as
-    ``--seed``). ``pandas.DataFrame(simulate(sc))`` takes it as is."""
+    ``--seed``). ``pandas.DataFrame(simulate(sc))`` takes it as is. Ctrl-C raises
+    ``KeyboardInterrupt`` after the block of 2048 samples in progress."""
 
 def solve(
     volts: ArrayLike,
@@ -197,14 +199,34 @@ def calibrate(
     nominal_deg: Optional[ArrayLike] = None,
     negate_rotation: bool = False,
     source: str = "<arrays>",
+    *,
+    site: Optional[Sequence[float]] = None,
+    utc: Optional[Sequence[str]] = None,
+    start_utc: Optional[str] = None,
+    t_s: Optional[ArrayLike] = None,
+    pressure_hpa: Optional[float] = None,
+    temperature_c: Optional[float] = None,
+    delta_t_s: float = 69.0,
 ) -> Calibration:
     """Installation-angle errors and voltage biases from turntable data, as ``skypol calibrate``.
 
     ``volts``: (N, U) V; ``rotation_rad``: (N,) the known change of the body-frame input angle
     of polarization of each row (``--rotation-column`` in radians; ``negate_rotation`` for a
     column that logs the table angle). ``nominal_deg``: 2U angles (default layout otherwise).
-    ``source`` is recorded as ``data_source.path``. Raises ``ValueError`` for bad input and
-    ``CalibrationError`` when the fit diverges or fails its health checks."""
+    ``source`` is recorded as ``data_source.path``.
+
+    Outdoor data (as ``--site`` with ``--utc-column`` / ``--start-utc``): ``site=(lat_deg,
+    lon_deg[, alt_m])`` and the time of every row, ``utc`` (N RFC 3339 strings) or ``start_utc``
+    plus ``t_s`` (N,) seconds, add the drift of the zenith e-vector from the SPA sun at each
+    row's time to the rotations, so that the fit estimates the installation errors and not the
+    sun's motion (``pressure_hpa``, ``temperature_c``: default the ICAO standard atmosphere at
+    ``alt_m``; ``delta_t_s``: TT - UT1). Without ``site``, ``t_s`` gives the CLI's warning (a
+    ``UserWarning``) when the sun's mean azimuth rate over the procedure would move an error by
+    more than its standard error.
+
+    Raises ``ValueError`` for bad input and ``CalibrationError`` when the fit diverges or fails
+    its health checks. Ctrl-C raises ``KeyboardInterrupt`` at once (the fit, which has no stop
+    point, finishes in the background and is dropped)."""
 
 def heading(
     volts: ArrayLike,
@@ -241,4 +263,6 @@ def heading(
 
 def run(scenario: Scenario, out_dir: PathLike, seed: Optional[int] = None, force: bool = False) -> dict:
     """``skypol run`` into ``out_dir`` (must be empty unless ``force``): returns ``summary.json``
-    as a dict (a ``[sweep]`` scenario: ``{"results_csv", "n_runs"}``)."""
+    as a dict (a ``[sweep]`` scenario: ``{"results_csv", "n_runs"}``). Ctrl-C stops the run as
+    the CLI's does (after the block being written; its partial files are removed, the complete
+    files of earlier phases too) and raises ``KeyboardInterrupt``."""

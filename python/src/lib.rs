@@ -5,10 +5,12 @@
 //! conversion of numpy arrays to and from the library's types, the errors as Python exceptions
 //! (bad input is a `ValueError` carrying the CLI's message, with argument names where the CLI
 //! names a flag; a calibration that did not converge is a `skypol.CalibrationError`), and the
-//! GIL released around every call that does per-sample work.
+//! GIL released around every call that does per-sample work, with Ctrl-C checked while it runs
+//! ([`interrupt`]).
 //!
-//! Modules: [`scenario`] (`Scenario`), [`sky`] (`Sky`: Stokes, maps, sun), [`hardware`]
-//! (`solve`, `calibrate`, `Calibration`, `heading`), [`sim`] (`simulate`, `run`).
+//! Modules: [`scenario`] (`Scenario`), [`sky`] (`Sky`: Stokes, maps, sun) and [`stokes_out`]
+//! (its output), [`hardware`] (`solve`, `calibrate`, `Calibration`, `heading`), [`sim`]
+//! (`simulate`, `run`).
 
 use numpy::{PyArrayDyn, PyUntypedArrayMethods};
 use pyo3::exceptions::{PyOSError, PyRuntimeError, PyValueError};

@@ -24,6 +24,7 @@ use crate::{bad_input, input_error, json_to_py, path_arg, run_error};
 /// The samples `skypol simulate` writes to samples.csv, as a dict of columns with the same names
 /// and values: (N,) float64 arrays (`code*` and `flags` uint32, `utc` a list of RFC 3339
 /// strings, sun columns NaN where the CSV is empty). `seed` replaces `sampling.seed` (`--seed`).
+/// Ctrl-C raises `KeyboardInterrupt` after the block of 2048 samples in progress.
 #[pyfunction]
 #[pyo3(signature = (scenario, seed = None))]
 fn simulate<'py>(py: Python<'py>, scenario: &Scenario, seed: Option<u64>) -> PyResult<Bound<'py, PyDict>> {
@@ -66,6 +67,8 @@ fn simulate<'py>(py: Python<'py>, scenario: &Scenario, seed: Option<u64>) -> PyR
 
 /// `skypol run` into `out_dir` (which must be empty unless `force`): returns summary.json as a
 /// dict; a scenario with a `[sweep]` runs every point and returns `{"results_csv", "n_runs"}`.
+/// Ctrl-C stops the run as the CLI's signal handler does (after the block being written; the
+/// run's partial files, and its calib.json, are removed) and raises `KeyboardInterrupt`.
 #[pyfunction]
 #[pyo3(signature = (scenario, out_dir, seed = None, force = false))]
 fn run<'py>(

@@ -1,8 +1,9 @@
 //! `Sky`: the light field of a scenario (`[site]`, `[sky]`, `[clouds]`) as `skypol render` builds
 //! it (`skypol_sim::scenario::scene_light`), evaluated on the caller's directions
 //! (`LightField::eval_batch` in parallel batches of 4096 directions, as `skypol bench`'s sky
-//! figure), rendered as an all-sky map (`skypol_render::render_sky_map`), and its sun
-//! (`SiteConfig::sun_at`, the direct SPA position `render` writes into the EXR header).
+//! figure; written into the output arrays by [`crate::stokes_out`]), rendered as an all-sky map
+//! (`skypol_render::render_sky_map`), and its sun (`SiteConfig::sun_at`, the direct SPA position
+//! `render` writes into the EXR header).
 
 use std::cell::RefCell;
 use std::sync::{Arc, Mutex};
@@ -160,7 +161,8 @@ impl Sky {
     /// (N, 3) array: `(stokes, basis_x)` (the fastest: no rotation).
     /// `out` (and, with `basis="native"`, `basis_out`): C-contiguous float64 arrays of the
     /// output's shape to write into and return instead of new ones (a caller that reuses its
-    /// buffers skips the allocation and first-touch of new memory).
+    /// buffers skips the allocation and first-touch of new memory). Above 65536 directions,
+    /// Ctrl-C raises `KeyboardInterrupt` within a batch (`out` is then partly written).
     #[pyo3(signature = (dirs_enu, t_unix_s, bands = "integrated", basis = "meridian", out = None, basis_out = None))]
     #[allow(clippy::too_many_arguments)]
     fn stokes<'py>(
