@@ -6,6 +6,7 @@ use std::path::Path;
 
 use pyo3::prelude::*;
 use pyo3::types::PyString;
+use skypol_sim::scenario::calibration::with_every_key;
 use skypol_sim::scenario::{DEFAULT_SCENARIO_NAME, DEFAULT_SCENARIO_TOML, locate_error, read_text};
 
 use crate::{input_error, json_to_py, path_arg};
@@ -66,7 +67,7 @@ impl Scenario {
     /// The resolved scenario (every default filled in) as a dict: what `skypol check` prints, as
     /// nested dicts (keys the CLI's TOML omits, unset options, are left out here too).
     fn check<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-        let mut v = serde_json::to_value(&self.inner)
+        let mut v = with_every_key(|| serde_json::to_value(&self.inner))
             .map_err(|e| pyo3::exceptions::PyRuntimeError::new_err(e.to_string()))?;
         drop_nulls(&mut v);
         json_to_py(py, &v)
@@ -74,7 +75,8 @@ impl Scenario {
 
     /// The resolved scenario as TOML, the text `skypol check` prints after its first line.
     fn to_toml(&self) -> PyResult<String> {
-        toml::to_string(&self.inner).map_err(|e| pyo3::exceptions::PyRuntimeError::new_err(e.to_string()))
+        with_every_key(|| toml::to_string(&self.inner))
+            .map_err(|e| pyo3::exceptions::PyRuntimeError::new_err(e.to_string()))
     }
 
     /// Where the scenario came from (the path, the embedded default's name, or `<scenario text>`).
