@@ -36,9 +36,10 @@ impl OutPtr {
     }
 }
 
-/// Whether non-temporal stores can write `dst` (x86_64, 16-byte aligned).
+/// Whether non-temporal stores can write `dst` (x86_64 only: 16-byte aligned).
+#[cfg(target_arch = "x86_64")]
 fn streamable(dst: &[f64]) -> bool {
-    cfg!(target_arch = "x86_64") && (dst.as_ptr() as usize).is_multiple_of(16)
+    (dst.as_ptr() as usize).is_multiple_of(16)
 }
 
 /// Stores `f(i)` as `dst[4 i..4 i + 4]` for every `i < dst.len() / 4`, with non-temporal stores

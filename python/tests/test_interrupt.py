@@ -22,8 +22,8 @@ CHILD = textwrap.dedent(
     text = open(sys.argv[2]).read().replace("duration_s = 60.0", "duration_s = 36000.0")
     sc = skypol.Scenario.from_toml(text)
     out = {}
-    print("ready", flush=True)
     try:
+        print("ready", flush=True)
         if sys.argv[1] == "simulate":
             skypol.simulate(sc)
         else:
@@ -32,7 +32,9 @@ CHILD = textwrap.dedent(
     except KeyboardInterrupt:
         out["result"] = "KeyboardInterrupt"
     if sys.argv[1] == "run":
-        out["left"] = sorted(os.listdir(os.path.join(sys.argv[3], "long")))
+        long = os.path.join(sys.argv[3], "long")
+        # a stop that lands before the run created its folder leaves no folder at all
+        out["left"] = sorted(os.listdir(long)) if os.path.isdir(long) else []
         summary = skypol.run(skypol.Scenario.default(), os.path.join(sys.argv[3], "next"))
         out["next_run_samples"] = summary["n_samples"]
     print(json.dumps(out), flush=True)
