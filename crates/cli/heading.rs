@@ -34,14 +34,12 @@
 use std::path::PathBuf;
 
 use anyhow::Context;
-use glam::DVec3;
 use skypol_data::CsvTable;
 use skypol_data::calibfile::CalibFile;
 use skypol_data::io::AtomicFile;
 use skypol_data::samples::{SampleBlock, SampleReader};
-use skypol_nav::ErrorAccumulator;
-use skypol_nav::heading::estimate_heading;
 use skypol_nav::navigate::{NavConfig, Navigator, Observation};
+use skypol_nav::{ErrorAccumulator, ambiguous_alternative_rad};
 use skypol_solver::{Method, PolOpUnit};
 
 use crate::errors::bad_input;
@@ -244,18 +242,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             };
             let compass = compass_k.map(|k| block.extra[k][i].to_radians()).filter(|c| c.is_finite());
             let row = nav.push_with_compass(&obs, compass).remove(0);
-            let alt = match row.heading_rad {
-                Some(h) if row.ambiguous => estimate_heading(
-                    row.phi_rad,
-                    sun_dir,
-                    obs.pitch_imu_rad,
-                    obs.roll_imu_rad,
-                    DVec3::Z,
-                    Some(h),
-                )
-                .map_or(f64::NAN, |e| e.alternative_rad.to_degrees()),
-                _ => f64::NAN,
-            };
+            let alt = ambiguous_alternative_rad(&row, &obs).map_or(f64::NAN, f64::to_degrees);
             cols[0].push(t_s);
             cols[1].push(row.phi_rad.to_degrees());
             cols[2].push(row.d);

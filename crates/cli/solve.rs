@@ -27,7 +27,7 @@ use rayon::prelude::*;
 use skypol_data::CsvTable;
 use skypol_data::calibfile::CalibFile;
 use skypol_data::io::AtomicFile;
-use skypol_data::layout::{PresetLayout, read_unit_layout};
+use skypol_data::layout::read_unit_layout;
 use skypol_data::samples::{SampleBlock, SampleReader};
 use skypol_nav::ErrorAccumulator;
 use skypol_polar::wrap_signed_quarter_turn_rad;
@@ -77,24 +77,9 @@ struct Geometry {
     source: String,
 }
 
-/// The sensor presets' nominal installation angles, for the layout reader (the presets belong
-/// to the sensor model, the reader to the data crate; the CLI introduces them to each other).
-fn preset_layouts() -> Vec<PresetLayout> {
-    skypol_sensor::presets::PRESET_NAMES
-        .iter()
-        .filter_map(|&name| {
-            let p = skypol_sensor::presets::preset(name)?;
-            Some(PresetLayout {
-                name: name.into(),
-                angles_rad: p.units.iter().map(|u| u.alpha_nominal_rad).collect(),
-            })
-        })
-        .collect()
-}
-
 /// Nominal installation angles of a sensor preset or sensor/scenario TOML file.
 pub(crate) fn sensor_units(spec: &str) -> anyhow::Result<(Vec<PolOpUnit>, String)> {
-    let layout = read_unit_layout(spec, &preset_layouts())?;
+    let layout = read_unit_layout(spec, &skypol_sim::scenario::sensor::preset_layouts())?;
     Ok((layout.units, layout.source))
 }
 

@@ -20,5 +20,7 @@ pub mod navigate;
 pub mod stats;
 
 pub use heading::{HeadingError, HeadingEstimate, estimate_heading};
-pub use navigate::{NavConfig, NavRow, Navigator, Observation, navigate, wrap_heading_err_rad};
+pub use navigate::{
+    NavConfig, NavRow, Navigator, Observation, ambiguous_alternative_rad, navigate, wrap_heading_err_rad,
+};
 pub use stats::{ErrorAccumulator, ErrorStats, SweepStats};

@@ -205,6 +205,17 @@ fn row_of(o: &Observation, sol: Result<Solution, skypol_solver::SolveError>, pri
     row
 }
 
+/// The 180-deg alternative of an ambiguous row's heading, radians in `[0, 2 pi)`: the other root
+/// of [`estimate_heading`] for the row's angle, with the row's heading as the prior (boresight
+/// along body z, as [`Navigator`]). `None` when the row has no heading or is not ambiguous, or
+/// when no alternative exists.
+pub fn ambiguous_alternative_rad(row: &NavRow, o: &Observation) -> Option<f64> {
+    let h = row.heading_rad.filter(|_| row.ambiguous)?;
+    estimate_heading(row.phi_rad, o.sun_world, o.pitch_imu_rad, o.roll_imu_rad, DVec3::Z, Some(h))
+        .ok()
+        .map(|e| e.alternative_rad)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -257,6 +268,41 @@ mod tests {
             assert_eq!(head.n, 360);
             assert!(head.max_abs < 1e-6, "{head:?}");
         }
+    }
+
+    /// Without a prior the first heading is ambiguous: its alternative is the other root of the
+    /// level closed form, 180 deg away (docs/PHYSICS.md sec. 7.2), one of the two being the truth;
+    /// a row decided by a prior has none.
+    #[test]
+    fn ambiguous_alternative_is_the_other_root() {
+        let units = paper_units();
+        let sun = dir_from_zenith_azimuth(0.9, 1.0);
+        let phi = phi_true(sun, 0.7, 0.0, 0.0);
+        let o = Observation {
+            t_s: 0.0,
+            voltages_v: model_voltages(phi, 0.6, &units),
+            sun_world: sun,
+            pitch_imu_rad: 0.0,
+            roll_imu_rad: 0.0,
+            heading_true_rad: Some(0.7),
+            phi_true_rad: Some(phi),
+        };
+        let mut cfg = NavConfig {
+            units,
+            biases_v: vec![0.0; 3],
+            methods: vec![Method::LeastSquares],
+            initial_prior_rad: None,
+        };
+        let row = &navigate(std::slice::from_ref(&o), &cfg)[0][0];
+        assert!(row.ambiguous);
+        let (h, alt) = (row.heading_rad.unwrap(), ambiguous_alternative_rad(row, &o).unwrap());
+        assert!(((alt - h).rem_euclid(TAU) - PI).abs() < 1e-9, "{h} {alt}");
+        let near_truth = |x: f64| wrap_heading_err_rad(x - 0.7).abs() < 1e-9;
+        assert!(near_truth(h) || near_truth(alt));
+        cfg.initial_prior_rad = Some(0.7);
+        let decided = &navigate(std::slice::from_ref(&o), &cfg)[0][0];
+        assert!(!decided.ambiguous);
+        assert_eq!(ambiguous_alternative_rad(decided, &o), None);
     }
 
     /// Biases are subtracted before solving: a 20 mV bias on unit 2 with the same bias configured

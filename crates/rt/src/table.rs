@@ -26,9 +26,9 @@ use crate::solver::Solution;
 /// (theta = 75.5 deg).
 pub const MU_SPLIT: f64 = 0.25;
 /// u at the split.
-const U_SPLIT: f64 = 0.612_372_435_695_794_5; // sqrt((1 - 0.25) / 2)
+pub const U_SPLIT: f64 = 0.612_372_435_695_794_5; // sqrt((1 - 0.25) / 2)
 /// sqrt(mu) at the split.
-const S_SPLIT: f64 = 0.5;
+pub const S_SPLIT: f64 = 0.5;
 
 /// Tabulated Fourier components of the downward radiance at the ground (module docs).
 #[derive(Debug, Clone, PartialEq)]
@@ -49,7 +49,14 @@ impl RadianceTable {
     pub fn grid_mu(n: usize) -> Vec<f64> {
         let n = n.max(8);
         let n_a = Self::zenith_nodes(n);
-        let n_b = n - n_a + 1; // including the shared node
+        Self::grid_mu_segments(n_a, n - n_a + 1)
+    }
+
+    /// The view-zenith cosines of the module's two-segment grid with `n_a` nodes from the zenith
+    /// to `MU_SPLIT` (inclusive) and `n_b` from `MU_SPLIT` (the shared node) to the horizon,
+    /// zenith first; [`Self::grid_mu`] picks `n_a` for a table, other tables on the same layout
+    /// (the TMS correction of the sky crate) their own. `n_a, n_b >= 2`.
+    pub fn grid_mu_segments(n_a: usize, n_b: usize) -> Vec<f64> {
         let mut mu: Vec<f64> = (0..n_a)
             .map(|j| {
                 let u = U_SPLIT * j as f64 / (n_a - 1) as f64;
@@ -140,11 +147,8 @@ impl RadianceTable {
             let s = mu.max(0.0).sqrt();
             ((S_SPLIT - s) * ((nb - 1) as f64 / S_SPLIT), self.n_a - 1, nb)
         };
-        let j = (x as usize).saturating_sub(1).min(count - 4);
-        let t = x - j as f64; // position relative to node j of the segment, in [0, 3]
         // 4-point Lagrange weights at nodes first + j ..
-        let (t0, t1, t2, t3) = (t, t - 1.0, t - 2.0, t - 3.0);
-        let w = [-t1 * t2 * t3 / 6.0, t0 * t2 * t3 / 2.0, -t0 * t1 * t3 / 2.0, t0 * t1 * t2 / 6.0];
+        let (j, w) = skypol_vmath::lagrange4(x, count);
         self.combine(first + j, &w, cos_phi, sin_phi)
     }
 }

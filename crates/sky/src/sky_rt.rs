@@ -347,11 +347,7 @@ impl RtSky {
     fn stencil(&self, mu0: f64) -> (usize, [f64; 4]) {
         let sza_deg = mu0.clamp(-1.0, 1.0).acos().to_degrees();
         let x = sza_deg / self.params.sza_step_deg;
-        let last = self.grid.len() - 1;
-        let i = (x as usize).saturating_sub(1).min(last.saturating_sub(3));
-        let t = x - i as f64;
-        let (t0, t1, t2, t3) = (t, t - 1.0, t - 2.0, t - 3.0);
-        (i, [-t1 * t2 * t3 / 6.0, t0 * t2 * t3 / 2.0, -t0 * t1 * t3 / 2.0, t0 * t1 * t2 / 6.0])
+        skypol_vmath::lagrange4(x, self.grid.len())
     }
 
     /// The band-fused table at `mu0` for the weights `(w_s0, w_pol)` (cached per node): I with

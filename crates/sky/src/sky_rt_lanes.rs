@@ -130,6 +130,24 @@ pub(super) fn geometry_lanes(f: &SunFrame, views: &[DVec3]) -> GeoLanes {
     g
 }
 
+/// Directions covering the chunked path and every rare lane (the bit-level tests of this
+/// module and of the TMS correction): a spiral over the sphere (half below the horizon), the
+/// zenith, the horizon, a near-zenith view, in a count that leaves a tail.
+#[cfg(test)]
+pub(super) fn test_views() -> Vec<DVec3> {
+    let n = 203;
+    let mut v: Vec<DVec3> = (0..n)
+        .map(|k| {
+            let z = 1.0 - 2.0 * (k as f64 + 0.5) / n as f64;
+            let phi = k as f64 * 2.399_963_229_728_653;
+            let r = (1.0 - z * z).sqrt();
+            DVec3::new(r * phi.sin(), r * phi.cos(), z)
+        })
+        .collect();
+    v.splice(3..3, [DVec3::Z, DVec3::X, DVec3::new(1e-13, 0.0, 1.0), DVec3::new(0.6, 0.0, 0.8)]);
+    v
+}
+
 #[cfg(test)]
 mod tests {
     use super::super::{RtSky, RtSkyParams};
@@ -137,22 +155,7 @@ mod tests {
     use glam::{DVec3, DVec4};
     use skypol_polar::{LightField, SpectralBands, StokesBatch, WeightedBatch};
 
-    /// Directions covering the chunked path and every rare lane: a spiral over the sphere
-    /// (half below the horizon), the zenith, the horizon, a near-zenith view, in a count that
-    /// leaves a tail.
-    fn views() -> Vec<DVec3> {
-        let n = 203;
-        let mut v: Vec<DVec3> = (0..n)
-            .map(|k| {
-                let z = 1.0 - 2.0 * (k as f64 + 0.5) / n as f64;
-                let phi = k as f64 * 2.399_963_229_728_653;
-                let r = (1.0 - z * z).sqrt();
-                DVec3::new(r * phi.sin(), r * phi.cos(), z)
-            })
-            .collect();
-        v.splice(3..3, [DVec3::Z, DVec3::X, DVec3::new(1e-13, 0.0, 1.0), DVec3::new(0.6, 0.0, 0.8)]);
-        v
-    }
+    use super::test_views as views;
 
     /// The chunked lane path gives the scalar path's bits (one direction per call takes the
     /// scalar code): spectral and weighted, fixed and moving sun, 1 and 3 bands.

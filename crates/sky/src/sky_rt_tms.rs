@@ -42,6 +42,8 @@ use glam::DVec3;
 use skypol_rt::GreekCoefficients;
 use skypol_rt::atmosphere::MixedAtmosphere;
 use skypol_rt::phase::delta_m_scaling;
+// the view-cosine layout of the radiance tables, which these tables share
+use skypol_rt::table::{MU_SPLIT, S_SPLIT, U_SPLIT};
 
 /// Whether the particle sky applies a single-scatter correction to its delta-M truncated
 /// solution (`[atmosphere] single_scatter_correction`).
@@ -90,26 +92,12 @@ pub const N_FWD: usize = 160;
 pub const N_BACK: usize = 48;
 /// Scattering-angle nodes of a table.
 const N_TH: usize = N_FWD + N_BACK - 1;
-const MU_SPLIT: f64 = 0.25;
-const U_SPLIT: f64 = 0.612_372_435_695_794_5; // sqrt((1 - 0.25) / 2)
-const S_SPLIT: f64 = 0.5; // sqrt(0.25)
 const Q_SPLIT: f64 = 0.840_896_415_253_714_6; // (1/2)^(1/4): Theta = 90 deg
 const V_SPLIT: f64 = std::f64::consts::FRAC_1_SQRT_2; // cos(45 deg)
 
-/// The view cosines of the nodes (zenith first, horizon last).
+/// The view cosines of the nodes (zenith first, horizon last): the radiance tables' layout.
 fn grid_mu() -> Vec<f64> {
-    let mut mu: Vec<f64> = (0..N_MU_A)
-        .map(|j| {
-            let u = U_SPLIT * j as f64 / (N_MU_A - 1) as f64;
-            1.0 - 2.0 * u * u
-        })
-        .collect();
-    mu[N_MU_A - 1] = MU_SPLIT;
-    mu.extend((1..N_MU_B).map(|j| {
-        let s = S_SPLIT * (1.0 - j as f64 / (N_MU_B - 1) as f64);
-        s * s
-    }));
-    mu
+    skypol_rt::RadianceTable::grid_mu_segments(N_MU_A, N_MU_B)
 }
 
 /// The cosines of the scattering angles of the nodes (forward first).
@@ -126,16 +114,6 @@ fn grid_cos_theta() -> Vec<f64> {
         2.0 * v * v - 1.0
     }));
     c
-}
-
-/// First node (within the segment) and 4-point Lagrange weights at position `x` (node units)
-/// in a segment of `count` nodes.
-#[inline(always)]
-fn lagrange(x: f64, count: usize) -> (usize, [f64; 4]) {
-    let j = (x as usize).saturating_sub(1).min(count - 4);
-    let t = x - j as f64;
-    let (t0, t1, t2, t3) = (t, t - 1.0, t - 2.0, t - 3.0);
-    (j, [-t1 * t2 * t3 / 6.0, t0 * t2 * t3 / 2.0, -t0 * t1 * t3 / 2.0, t0 * t1 * t2 / 6.0])
 }
 
 /// The interpolation stencil of one direction, shared by the tables of all bands at one sun
@@ -187,7 +165,7 @@ impl TmsSun {
         } else {
             (V_SPLIT - r.min(V_SPLIT)) * ((N_BACK - 1) as f64 / V_SPLIT)
         };
-        let (n, wt) = lagrange(x, if fwd { N_FWD } else { N_BACK });
+        let (n, wt) = skypol_vmath::lagrange4(x, if fwd { N_FWD } else { N_BACK });
         let first = if fwd { 0 } else { N_FWD - 1 };
         // view-cosine coordinate
         let upper = mu >= MU_SPLIT;
@@ -197,7 +175,7 @@ impl TmsSun {
         } else {
             (S_SPLIT - r) * ((N_MU_B - 1) as f64 / S_SPLIT)
         };
-        let (j, wm) = lagrange(x, if upper { N_MU_A } else { N_MU_B });
+        let (j, wm) = skypol_vmath::lagrange4(x, if upper { N_MU_A } else { N_MU_B });
         let first_mu = if upper { 0 } else { N_MU_A - 1 };
         TmsStencil { j: first_mu + j, wm, n: first + n, wt, c2, s2 }
     }

@@ -6,7 +6,7 @@ use glam::{DVec3, DVec4};
 use skypol_polar::{LightField, SpectralBands, StokesBatch, WeightedBatch, dir_from_zenith_azimuth};
 use skypol_rt::tms::tms_correction_down;
 
-use super::super::lanes::geometry;
+use super::super::lanes::{geometry, test_views as spiral};
 use super::super::{AerosolParams, CloudDeck, RtSky, RtSkyParams};
 use super::*;
 use crate::{Site, SunPosition, SunSource, SunTrack};
@@ -160,22 +160,6 @@ fn correction_converges_the_aureole_in_streams() {
             assert!(ea.abs() < 0.01 && (b[0] / a[0] - 1.0).abs() < 0.01, "{off}: {ea} {eb}");
         }
     }
-}
-
-/// The views of the bit-level tests: a spiral over the sphere (half below the horizon) with the
-/// zenith, the horizon and a view near the zenith, in a count that leaves a tail.
-fn spiral() -> Vec<DVec3> {
-    let n = 203;
-    let mut v: Vec<DVec3> = (0..n)
-        .map(|k| {
-            let z = 1.0 - 2.0 * (k as f64 + 0.5) / n as f64;
-            let phi = k as f64 * 2.399_963_229_728_653;
-            let r = (1.0 - z * z).sqrt();
-            DVec3::new(r * phi.sin(), r * phi.cos(), z)
-        })
-        .collect();
-    v.splice(3..3, [DVec3::Z, DVec3::X, DVec3::new(1e-13, 0.0, 1.0), DVec3::new(0.6, 0.0, 0.8)]);
-    v
 }
 
 /// All outputs of a sky for the spiral at time `t`: spectral batch and weighted batch, as bits.

@@ -32,9 +32,11 @@
 mod angle;
 mod atan;
 mod exp;
+mod interp;
 mod isa;
 
 pub use angle::{wrap_half_turn_rad, wrap_signed_quarter_turn_rad};
 pub use atan::atan2;
 pub use exp::{exp, exp_nonpositive};
+pub use interp::lagrange4;
 pub use isa::Isa;

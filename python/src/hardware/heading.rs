@@ -2,11 +2,10 @@
 //! time, the IMU's tilt and the 180-degree ambiguity, through `skypol_nav::Navigator` (the CLI's
 //! calls, row by row).
 
-use glam::DVec3;
 use numpy::PyArray1;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
-use skypol_nav::heading::estimate_heading;
+use skypol_nav::ambiguous_alternative_rad;
 use skypol_nav::navigate::{NavConfig, Navigator, Observation};
 use skypol_solver::LsSolver;
 
@@ -132,18 +131,7 @@ pub(super) fn heading<'py>(
                     };
                     let c = compass.as_ref().map(|c| c[i].to_radians()).filter(|c| c.is_finite());
                     let row = nav.push_with_compass(&obs, c).remove(0);
-                    let alt = match row.heading_rad {
-                        Some(h) if row.ambiguous => estimate_heading(
-                            row.phi_rad,
-                            sun_dir,
-                            obs.pitch_imu_rad,
-                            obs.roll_imu_rad,
-                            DVec3::Z,
-                            Some(h),
-                        )
-                        .map_or(f64::NAN, |e| e.alternative_rad.to_degrees()),
-                        _ => f64::NAN,
-                    };
+                    let alt = ambiguous_alternative_rad(&row, &obs).map_or(f64::NAN, f64::to_degrees);
                     Some((obs.t_s, sp, row, alt))
                 })
                 .collect::<Vec<_>>()

@@ -8,25 +8,11 @@ use std::path::Path;
 use pyo3::prelude::*;
 use pyo3::types::PyString;
 use skypol_data::calibfile::CalibFile;
-use skypol_data::layout::{PresetLayout, read_unit_layout};
+use skypol_data::layout::read_unit_layout;
 use skypol_solver::{PolOpUnit, evenly_spaced_units};
 
 use super::calibration::Calibration;
 use crate::{bad_input, input_error, path_arg};
-
-/// The sensor presets' nominal installation angles, for the layout reader (as `skypol solve`'s).
-fn preset_layouts() -> Vec<PresetLayout> {
-    skypol_sensor::presets::PRESET_NAMES
-        .iter()
-        .filter_map(|&name| {
-            let p = skypol_sensor::presets::preset(name)?;
-            Some(PresetLayout {
-                name: name.into(),
-                angles_rad: p.units.iter().map(|u| u.alpha_nominal_rad).collect(),
-            })
-        })
-        .collect()
-}
 
 /// A `calib` argument: a `Calibration` or a path to `calib.json`.
 pub(super) fn calib_arg(obj: &Bound<'_, PyAny>) -> PyResult<CalibFile> {
@@ -75,7 +61,8 @@ pub(super) fn geometry(
     if let Some(u) = units {
         if u.is_instance_of::<PyString>() {
             let spec: String = u.extract()?;
-            let layout = read_unit_layout(&spec, &preset_layouts()).map_err(input_error)?;
+            let layout = read_unit_layout(&spec, &skypol_sim::scenario::sensor::preset_layouts())
+                .map_err(input_error)?;
             if layout.units.len() != n_units {
                 return Err(bad_input(format!(
                     "{}: the sensor has {} units but volts has {n_units} columns",

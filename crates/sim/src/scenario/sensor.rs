@@ -462,6 +462,23 @@ impl SensorConfig {
     }
 }
 
+/// Every sensor preset's nominal installation angles, radians, for the layout reader of the
+/// hardware path (`skypol_data::layout::read_unit_layout`: `--sensor PRESET` in `skypol solve`
+/// and `heading`, and the Python `sensor=` argument). The presets belong to the sensor model,
+/// the reader to the data crate; this crate knows both.
+pub fn preset_layouts() -> Vec<PresetLayout> {
+    PRESET_NAMES
+        .iter()
+        .filter_map(|&name| {
+            let p = preset(name)?;
+            Some(PresetLayout {
+                name: name.into(),
+                angles_rad: p.units.iter().map(|u| u.alpha_nominal_rad).collect(),
+            })
+        })
+        .collect()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
