@@ -150,11 +150,23 @@ pub struct MixedAtmosphere {
     pub mixtures: Vec<Vec<(f64, usize)>>,
 }
 
+/// Heights above the ground, in scale heights, where [`mixed_layers`] splits every exponential
+/// particle population besides its layers of equal optical depth. A layer is homogeneous, so
+/// the sky near the horizon, which sees the lowest few hundred metres of air, takes the
+/// mixture of molecules and particles averaged over the lowest layer; an equal-pressure layer
+/// near the ground is ~1.2 km thick (8 layers), 1.2 scale heights of maritime aerosol. These
+/// two splits (160 and 400 m for continental aerosol, 20 and 50 m for maritime) cut the
+/// layering error of the sky below mu = 0.1 and of the DoP ~3-10x (docs/PHYSICS.md sec. 6.8).
+pub const NEAR_GROUND_SPLITS: [f64; 2] = [0.02, 0.05];
+
 /// Molecules (optical depth `tau_rayleigh`, phase matrix `rayleigh`, conservative) on the
 /// US-1976 profile in `n_layers` equal-pressure layers, as [`molecular_layers`], with particle
-/// populations mixed in. Layer boundaries: the molecular ones, plus the bounds of every uniform
-/// population and `H/2, H, 2H` above the ground for every exponential one (so the mixing ratio
-/// is resolved where the particles are). Per layer the optical depths add; the
+/// populations mixed in. Layer boundaries: the molecular ones; the bounds of every uniform
+/// population; for every exponential one (scale height `H`) the `n_layers - 1` heights that
+/// split its column into `n_layers` parts of equal optical depth (`H ln(n / (n - k))` above the
+/// ground, so the mixing ratio is resolved where the particles are) and the near-ground splits
+/// [`NEAR_GROUND_SPLITS`] `H`. Layer k's mixture is its average, so the layering is the
+/// particle sky's vertical discretization; its error: docs/PHYSICS.md sec. 6.8. Per layer the optical depths add; the
 /// single-scattering albedo is `(tau_R + sum omega_p tau_p) / (tau_R + sum tau_p)` and the phase
 /// matrix the scattering-weighted mixture ([`GreekCoefficients::mix`]). The spherical-beam scale
 /// height of a layer is that of its largest extinction: molecular (from the pressures),
@@ -172,7 +184,14 @@ pub fn mixed_layers(
     z.push(TOP_OF_ATMOSPHERE_M);
     for p in particles {
         match p.profile {
-            Profile::Exponential { scale_height_m: h } => z.extend([zg + 0.5 * h, zg + h, zg + 2.0 * h]),
+            Profile::Exponential { scale_height_m: h } => {
+                // n_layers - 1 bounds of equal optical depth of the population (the fraction
+                // k / n of its column lies below the k-th), then the near-ground splits
+                let column = -(-(TOP_OF_ATMOSPHERE_M - zg) / h).exp_m1();
+                let n = n_layers as f64;
+                z.extend((1..n_layers).map(|k| zg - h * (-(k as f64) * column / n).ln_1p()));
+                z.extend(NEAR_GROUND_SPLITS.iter().map(|f| zg + f * h));
+            }
             Profile::Uniform { base_m, top_m } => z.extend([base_m, top_m]),
         }
     }
@@ -285,6 +304,52 @@ mod tests {
             assert_eq!(l.scale_height_m.is_none(), inside, "{l:?}");
             a.phases[l.phase].validate().unwrap();
         }
+    }
+
+    /// An exponential population is split into `n` layers of its own equal optical depth (the
+    /// fraction k / n of its column below the k-th bound) and at the near-ground splits, on top
+    /// of the molecular layers.
+    #[test]
+    fn an_exponential_population_gets_layers_of_equal_optical_depth() {
+        let ray = GreekCoefficients::rayleigh(0.0).unwrap();
+        let iso = ParticleOptics {
+            wavelength_nm: 550.0,
+            extinction: 1.0,
+            single_scattering_albedo: 0.9,
+            phase: GreekCoefficients::isotropic(),
+        };
+        let (h, zg, n) = (1000.0, 300.0, 8);
+        let parts = [Particles {
+            optics: &iso,
+            optical_depth: 0.5,
+            profile: Profile::Exponential { scale_height_m: h },
+        }];
+        // without molecules the layers' optical depths are the particles'
+        let a = mixed_layers(0.0, &ray, n, zg, &parts);
+        let mut below = 0.0;
+        let mut cumulative = vec![(zg, 0.0)];
+        for l in a.layers.iter().rev() {
+            below += l.optical_depth;
+            cumulative.push((l.z_top_m, below));
+        }
+        assert!((below - 0.5).abs() < 1e-12);
+        for k in 1..n {
+            let want = 0.5 * k as f64 / n as f64;
+            assert!(
+                cumulative.iter().any(|&(_, t)| (t - want).abs() < 1e-12),
+                "no bound with {want} below it: {cumulative:?}"
+            );
+        }
+        for f in NEAR_GROUND_SPLITS {
+            assert!(cumulative.iter().any(|&(z, _)| (z - zg - f * h).abs() < 1e-9), "{f} H");
+        }
+        // with the molecules: their n equal-pressure bounds too (at most 2n + 1 layers)
+        let b = mixed_layers(0.1, &ray, n, zg, &parts);
+        let m = molecular_layers(0.1, n, zg, 0, 1.0);
+        for l in &m {
+            assert!(b.layers.iter().any(|x| (x.z_bottom_m - l.z_bottom_m).abs() < 1.0), "{}", l.z_bottom_m);
+        }
+        assert!(b.layers.len() <= 2 * n + 1 && b.layers.len() > n + 7, "{}", b.layers.len());
     }
 
     #[test]

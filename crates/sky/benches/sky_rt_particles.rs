@@ -3,7 +3,9 @@
 //! `vector_terms`, with 8 and 16 Gauss nodes per hemisphere (`_n8`, `_n16`: 16 and 32 streams
 //! over the sphere; n16 is the "32 streams" in DISORT's count), and with a cloud deck
 //! (tau 20, r_eff 10 um) at 8 and 16 nodes; `_v32`, `_v128`: 32 or 128 view zenith angles in the
-//! radiance table instead of the default 64 (`view_nodes`, docs/PHYSICS.md sec. 5.4); the Mie
+//! radiance table instead of the default 64 (`view_nodes`, docs/PHYSICS.md sec. 5.4); `_l4`: 4
+//! layers per component instead of the default 8 (`layers`: 9 RT layers for this sky instead
+//! of 17, docs/PHYSICS.md sec. 6.8 gives their error); the Mie
 //! optics of one band of the continental mixture and of the cloud deck's droplets alone.
 //! `RtSky::new` computes the Mie optics of every band (the per-scenario cache) and solves the
 //! fixed sun.
@@ -49,15 +51,17 @@ fn prepare(c: &mut Criterion) {
     let bands = SpectralBands::uniform(400.0, 750.0, 8).unwrap();
     let mut g = c.benchmark_group("rt_sky_prepare");
     g.sample_size(10);
-    for (name, streams, deck, view_nodes) in [
-        ("continental_8_bands_n8", 8, false, 64),
-        ("continental_8_bands_n16", 16, false, 64),
-        ("continental_8_bands_n16_v32", 16, false, 32),
-        ("continental_8_bands_n16_v128", 16, false, 128),
-        ("continental_deck_8_bands_n8", 8, true, 64),
-        ("continental_deck_8_bands_n16", 16, true, 64),
+    for (name, streams, deck, view_nodes, layers) in [
+        ("continental_8_bands_n8", 8, false, 64, 8),
+        ("continental_8_bands_n8_l4", 8, false, 64, 4),
+        ("continental_8_bands_n16", 16, false, 64, 8),
+        ("continental_8_bands_n16_l4", 16, false, 64, 4),
+        ("continental_8_bands_n16_v32", 16, false, 32, 8),
+        ("continental_8_bands_n16_v128", 16, false, 128, 8),
+        ("continental_deck_8_bands_n8", 8, true, 64, 8),
+        ("continental_deck_8_bands_n16", 16, true, 64, 8),
     ] {
-        let p = RtSkyParams { view_nodes, ..params(streams, deck) };
+        let p = RtSkyParams { view_nodes, layers, ..params(streams, deck) };
         g.bench_function(name, |b| {
             b.iter(|| RtSky::new(site, sun.into(), bands.clone(), p.clone()).unwrap())
         });

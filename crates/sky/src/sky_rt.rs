@@ -570,5 +570,8 @@ use tms::TmsSky;
 mod tests;
 
 #[cfg(test)]
+#[path = "sky_rt_layers_tests.rs"]
+mod layers_tests;
+#[cfg(test)]
 #[path = "sky_rt_view_tests.rs"]
 mod view_tests;

@@ -16,7 +16,12 @@ pub struct RtSkyParams {
     pub ground_albedo: Vec<f64>,
     /// Gauss nodes per hemisphere (2N streams), 2..=32.
     pub streams: usize,
-    /// Layers of equal optical depth, 1..=64 (they matter for the spherical beam only).
+    /// Layers, 1..=64: the molecules in this many layers of equal optical depth (equal
+    /// pressure steps) and every exponential aerosol in as many of its own, plus two thin
+    /// layers near the ground ([`skypol_rt::atmosphere::mixed_layers`]). For molecules alone
+    /// they matter only through the pseudo-spherical beam; with particles they are the
+    /// vertical resolution of the mixture, and the sky's cost is proportional to their
+    /// number (docs/PHYSICS.md sec. 6.8 gives the error).
     pub layers: usize,
     /// Molecular depolarization ratio, [0, 0.1] (air 0.0279, Bodhaine et al. 1999).
     pub rho: f64,
@@ -75,6 +80,8 @@ impl Default for RtSkyParams {
 impl RtSkyParams {
     /// Allowed [`Self::streams`].
     pub const STREAMS: RangeInclusive<usize> = 2..=32;
+    /// Allowed [`Self::layers`].
+    pub const LAYERS: RangeInclusive<usize> = 1..=64;
     /// Allowed [`Self::view_nodes`].
     pub const VIEW_NODES: RangeInclusive<usize> = 16..=256;
     /// Allowed [`Self::vector_terms`].
@@ -89,7 +96,7 @@ impl RtSkyParams {
             check_range("ground_albedo", *a, 0.0, 1.0, "")?;
         }
         count("streams", self.streams, Self::STREAMS)?;
-        count("layers", self.layers, 1..=64)?;
+        count("layers", self.layers, Self::LAYERS)?;
         check_range("rho", self.rho, 0.0, RHO_MAX, "")?;
         if let Some(p) = self.pressure_hpa {
             check_range("pressure_hpa", p, 10.0, 1100.0, "hPa")?;

@@ -11,7 +11,7 @@ use skypol_polar::{LightField, SpectralBands, dir_from_zenith_azimuth};
 
 use super::*;
 
-fn site() -> Site {
+pub(super) fn site() -> Site {
     Site::new(0.5, 0.2, 0.0, 1013.25, 15.0).unwrap()
 }
 
@@ -34,7 +34,7 @@ fn continental(aod_550: f64, streams: usize, view_nodes: usize) -> RtSkyParams {
 /// and 72 azimuths, both skies in their native basis (the same basis): max over I, Q, U of
 /// |dS| / I in the aureole (scattering angle < 30 deg), elsewhere above mu = 0.1, and toward the
 /// horizon (mu <= 0.1, outside the aureole); |dDoP|; |dAoP| in deg where the DoP exceeds 1 %.
-fn table_errors(sky: &RtSky, reference: &RtSky, sun: DVec3) -> [f64; 5] {
+pub(super) fn table_errors(sky: &RtSky, reference: &RtSky, sun: DVec3) -> [f64; 5] {
     let mut worst = [0.0f64; 5];
     let (mut s, mut r) = ([DVec4::ZERO], [DVec4::ZERO]);
     let sun_azimuth_rad = sun.x.atan2(sun.y);

@@ -14,6 +14,9 @@
 //! relative_humidity = 80.0   # optional, percent, [0, 99]; default 0 (dry particles): OPAC
 //!                            # hygroscopic growth of the water-soluble and sea-salt components
 //! streams = 8                # Gauss nodes per hemisphere, 2..=32 (>= 4 with particles)
+//! layers = 8                 # 1..=64: the molecules and each aerosol in this many layers of
+//!                            # equal optical depth (the vertical resolution of a particle
+//!                            # sky, whose cost grows with it; docs/PHYSICS.md sec. 6.8)
 //! single_scatter_correction = "tms"  # "tms" | "none": TMS correction of the delta-M truncated
 //!                            # particle sky near the sun (no effect on a molecular sky)
 //! vector_terms = 8           # 2..=64: Fourier terms 0..=8 with polarized multiple scattering,
@@ -79,6 +82,9 @@ pub struct AtmosphereConfig {
     pub relative_humidity: Option<f64>,
     /// Gauss nodes per hemisphere, 2..=32.
     pub streams: usize,
+    /// Layers of equal optical depth of the molecules and of each aerosol, 1..=64
+    /// ([`RtSkyParams::layers`]).
+    pub layers: usize,
     /// Single-scatter correction of the truncated particle sky: one of
     /// [`SingleScatterCorrection::NAMES`] ("tms" default).
     pub single_scatter_correction: String,
@@ -118,6 +124,7 @@ impl Default for AtmosphereConfig {
             aerosol_scale_height_m: None,
             relative_humidity: None,
             streams: 8,
+            layers: RtSkyParams::default().layers,
             single_scatter_correction: "tms".to_string(),
             vector_terms: VECTOR_TERMS_DEFAULT,
             view_nodes: VIEW_NODES_DEFAULT,
@@ -199,6 +206,13 @@ impl AtmosphereConfig {
             RtSkyParams::STREAMS,
             "Gauss nodes per hemisphere",
         )?;
+        check_count(
+            source,
+            "atmosphere.layers",
+            self.layers,
+            RtSkyParams::LAYERS,
+            "layers of equal optical depth of the molecules and of each aerosol",
+        )?;
         let correction = SingleScatterCorrection::from_name(&self.single_scatter_correction).ok_or_else(|| {
             let names = SingleScatterCorrection::NAMES;
             InputError::new(
@@ -241,6 +255,7 @@ impl AtmosphereConfig {
         Ok(RtSkyParams {
             ground_albedo: albedo,
             streams: self.streams,
+            layers: self.layers,
             aerosol,
             cloud_deck,
             single_scatter_correction: correction,
@@ -369,6 +384,13 @@ mod tests {
         assert_eq!(parse("").params("f").unwrap().single_scatter_correction, SingleScatterCorrection::Tms);
         let p = parse("single_scatter_correction = \"none\"").params("f").unwrap();
         assert_eq!(p.single_scatter_correction, SingleScatterCorrection::None);
+        assert_eq!(parse("").params("f").unwrap().layers, 8);
+        assert_eq!(parse("layers = 4").params("f").unwrap().layers, 4);
+        for bad in ["layers = 0", "layers = 65"] {
+            let e = parse(bad).params("f").unwrap_err();
+            assert_eq!(e.key, "atmosphere.layers", "{bad}");
+            assert!(e.allowed.contains("1..=64") && e.allowed.contains("equal optical depth"), "{e}");
+        }
         assert_eq!(parse("").params("f").unwrap().vector_terms, VECTOR_TERMS_DEFAULT);
         assert_eq!(parse("vector_terms = 64").params("f").unwrap().vector_terms, 64);
         for bad in ["vector_terms = 1", "vector_terms = 65"] {
