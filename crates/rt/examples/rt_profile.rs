@@ -2,7 +2,8 @@
 //! `rt` bench (N = 8, 8 layers, 64 exact view zeniths, pseudo-spherical, sun zenith 60 deg,
 //! albedo 0.2), one band after the other on one thread, repeated; and the particle sky of
 //! issue 14's benchmark (`particles`): the OPAC continental aerosol at AOD 0.4 (550 nm,
-//! Angstrom law from the Mie extinction) on the same 8 bands and 8 layers, a solver per band by
+//! Angstrom law from the Mie extinction) on the same 8 bands with `n_layers` = 8 (17 layers with
+//! the aerosol's own; 11 before the layering of docs/PHYSICS.md sec. 6.8), a solver per band by
 //! `RtSolver::new_mixed` as the sky crate builds them, then one solution per band, the bands in
 //! parallel (rayon's pool); Mie is computed once before the clock starts.
 //!

@@ -151,22 +151,25 @@ pub struct MixedAtmosphere {
 }
 
 /// Heights above the ground, in scale heights, where [`mixed_layers`] splits every exponential
-/// particle population besides its layers of equal optical depth. A layer is homogeneous, so
-/// the sky near the horizon, which sees the lowest few hundred metres of air, takes the
-/// mixture of molecules and particles averaged over the lowest layer; an equal-pressure layer
-/// near the ground is ~1.2 km thick (8 layers), 1.2 scale heights of maritime aerosol. These
-/// two splits (160 and 400 m for continental aerosol, 20 and 50 m for maritime) cut the
-/// layering error of the sky below mu = 0.1 and of the DoP ~3-10x (docs/PHYSICS.md sec. 6.8).
+/// particle population besides its layers of equal optical depth. A layer is homogeneous, so a
+/// grazing view, which sees the air next to the ground, takes the mixture of molecules and
+/// particles averaged over the lowest layer (an error of first order in its height); the lowest
+/// layer of equal optical depth is `H ln(n / (n - 1))` high, 0.13 H at 8 layers (1.1 km for
+/// continental aerosol), and these splits make it 0.02 H (160 m for continental aerosol, 20 m
+/// for maritime) for up to 50 layers. docs/PHYSICS.md sec. 6.8 gives the error that remains.
 pub const NEAR_GROUND_SPLITS: [f64; 2] = [0.02, 0.05];
 
 /// Molecules (optical depth `tau_rayleigh`, phase matrix `rayleigh`, conservative) on the
 /// US-1976 profile in `n_layers` equal-pressure layers, as [`molecular_layers`], with particle
 /// populations mixed in. Layer boundaries: the molecular ones; the bounds of every uniform
 /// population; for every exponential one (scale height `H`) the `n_layers - 1` heights that
-/// split its column into `n_layers` parts of equal optical depth (`H ln(n / (n - k))` above the
-/// ground, so the mixing ratio is resolved where the particles are) and the near-ground splits
+/// split its column into `n_layers` parts of equal optical depth (`-H ln(1 - c k / n)` above the
+/// ground with `c = 1 - exp(-(z_top - z_ground) / H)` its column's share below the top of the
+/// atmosphere; `H ln(n / (n - k))` for `H` well below 100 km; so the mixing ratio is resolved
+/// where the particles are) and the near-ground splits
 /// [`NEAR_GROUND_SPLITS`] `H`. Layer k's mixture is its average, so the layering is the
-/// particle sky's vertical discretization; its error: docs/PHYSICS.md sec. 6.8. Per layer the optical depths add; the
+/// particle sky's vertical discretization; its error: docs/PHYSICS.md sec. 6.8. Per layer the
+/// optical depths add; the
 /// single-scattering albedo is `(tau_R + sum omega_p tau_p) / (tau_R + sum tau_p)` and the phase
 /// matrix the scattering-weighted mixture ([`GreekCoefficients::mix`]). The spherical-beam scale
 /// height of a layer is that of its largest extinction: molecular (from the pressures),
@@ -318,38 +321,46 @@ mod tests {
             single_scattering_albedo: 0.9,
             phase: GreekCoefficients::isotropic(),
         };
-        let (h, zg, n) = (1000.0, 300.0, 8);
-        let parts = [Particles {
-            optics: &iso,
-            optical_depth: 0.5,
-            profile: Profile::Exponential { scale_height_m: h },
-        }];
-        // without molecules the layers' optical depths are the particles'
-        let a = mixed_layers(0.0, &ray, n, zg, &parts);
-        let mut below = 0.0;
-        let mut cumulative = vec![(zg, 0.0)];
-        for l in a.layers.iter().rev() {
-            below += l.optical_depth;
-            cumulative.push((l.z_top_m, below));
+        let (zg, n) = (300.0, 8);
+        // 1 km: the column is all below the top; 20 km (the largest scale height the scenario
+        // allows): 1 - e^-4.985 of it, so the bounds are not H ln(n / (n - k))
+        for h in [1000.0, 20000.0] {
+            let parts = [Particles {
+                optics: &iso,
+                optical_depth: 0.5,
+                profile: Profile::Exponential { scale_height_m: h },
+            }];
+            // without molecules the layers' optical depths are the particles'
+            let a = mixed_layers(0.0, &ray, n, zg, &parts);
+            let mut below = 0.0;
+            let mut cumulative = vec![(zg, 0.0)];
+            for l in a.layers.iter().rev() {
+                below += l.optical_depth;
+                cumulative.push((l.z_top_m, below));
+            }
+            assert!((below - 0.5).abs() < 1e-12);
+            for k in 1..n {
+                let want = 0.5 * k as f64 / n as f64;
+                assert!(
+                    cumulative.iter().any(|&(_, t)| (t - want).abs() < 1e-12),
+                    "H {h}: no bound with {want} below it: {cumulative:?}"
+                );
+            }
+            for f in NEAR_GROUND_SPLITS {
+                assert!(cumulative.iter().any(|&(z, _)| (z - zg - f * h).abs() < 1e-9), "H {h}: {f} H");
+            }
+            // with the molecules: their n equal-pressure bounds too, and no other bounds (the
+            // n + 1 molecular, n - 1 particle and 2 near-ground bounds, less coincident ones)
+            let b = mixed_layers(0.1, &ray, n, zg, &parts);
+            for l in molecular_layers(0.1, n, zg, 0, 1.0) {
+                assert!(
+                    b.layers.iter().any(|x| (x.z_bottom_m - l.z_bottom_m).abs() < 1.0),
+                    "{}",
+                    l.z_bottom_m
+                );
+            }
+            assert!(b.layers.len() <= 2 * n + 1, "H {h}: {}", b.layers.len());
         }
-        assert!((below - 0.5).abs() < 1e-12);
-        for k in 1..n {
-            let want = 0.5 * k as f64 / n as f64;
-            assert!(
-                cumulative.iter().any(|&(_, t)| (t - want).abs() < 1e-12),
-                "no bound with {want} below it: {cumulative:?}"
-            );
-        }
-        for f in NEAR_GROUND_SPLITS {
-            assert!(cumulative.iter().any(|&(z, _)| (z - zg - f * h).abs() < 1e-9), "{f} H");
-        }
-        // with the molecules: their n equal-pressure bounds too (at most 2n + 1 layers)
-        let b = mixed_layers(0.1, &ray, n, zg, &parts);
-        let m = molecular_layers(0.1, n, zg, 0, 1.0);
-        for l in &m {
-            assert!(b.layers.iter().any(|x| (x.z_bottom_m - l.z_bottom_m).abs() < 1.0), "{}", l.z_bottom_m);
-        }
-        assert!(b.layers.len() <= 2 * n + 1 && b.layers.len() > n + 7, "{}", b.layers.len());
     }
 
     #[test]

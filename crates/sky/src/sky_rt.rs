@@ -553,7 +553,7 @@ use lanes::{LANES, SunFrame, geometry, geometry_lanes};
 
 #[path = "sky_rt_params.rs"]
 mod params;
-pub use params::{RtSkyParams, VECTOR_TERMS_DEFAULT, VIEW_NODES_DEFAULT};
+pub use params::{LAYERS_DEFAULT, RtSkyParams, VECTOR_TERMS_DEFAULT, VIEW_NODES_DEFAULT};
 
 #[path = "sky_rt_particles.rs"]
 mod particles;

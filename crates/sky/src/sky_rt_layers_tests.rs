@@ -44,55 +44,66 @@ fn a_plane_parallel_molecular_sky_does_not_depend_on_the_layers() {
 }
 
 /// The particle sky's layering error (AOD 0.3 of each OPAC preset with an exponential profile, 550
-/// nm, 8 streams, sun zenith 50 deg, 64 view zeniths) against 64 layers, printed for 2 ... 32
-/// layers (`cargo test --release -p skypol-sky --lib layering -- --nocapture`; docs/PHYSICS.md sec.
-/// 6.8). Above mu = 0.1 it falls ~4x per doubling of the layers (a second-order discretization).
-/// Toward the horizon (mu <= 0.1, and the DoP, whose largest error lies there) it is set by the
-/// lowest layer: a grazing view sees the mixture at the ground, and a homogeneous layer holds its
-/// average over the layer's height (first order in that height), so it stops falling where the
-/// lowest layer stops thinning (it is the near-ground split's 0.02 H from 2 to 49 layers, 0.016 H
-/// at 64). At the default 8 layers the error is below 1e-3 of I above mu = 0.1 and in DoP, and 0.3
-/// deg in AoP where the DoP exceeds 1 %.
+/// nm, 8 streams, sun zeniths 50 and 80 deg, 64 view zeniths) against 64 layers, printed for 2 ...
+/// 32 layers (`cargo test --release -p skypol-sky --lib layering -- --nocapture`; docs/PHYSICS.md
+/// sec. 6.8). Above mu = 0.1 it falls 3-8x per doubling of the layers (asserted to fall, in the
+/// aureole too at sun zenith 50 deg, whose aureole stays above the horizon). Toward the horizon (mu
+/// <= 0.1) it is set by the lowest layer: a grazing view sees the mixture at the ground, and a
+/// homogeneous layer holds its average over the layer's height (first order in that height), so it
+/// has a floor where the lowest layer stays the near-ground split's 0.02 H (1 to 50 layers; the
+/// reference's is 0.016 H, so the printed floor understates the error there). At the default 8
+/// layers the error is below 1e-3 of I above mu = 0.1 (aureole included) and in DoP, and 0.3 deg in
+/// AoP where the DoP exceeds 1 %.
 #[test]
 fn the_layering_error_of_a_particle_sky_falls_with_the_layers() {
-    let sun = SunPosition::new(50f64.to_radians(), 120f64.to_radians()).unwrap();
     let bands = SpectralBands::single(550.0).unwrap();
-    eprintln!("preset       layers  RT layers  dS/I: aureole  mu > 0.1  mu <= 0.1  dDoP      dAoP (deg)");
-    for preset in ["continental", "maritime", "desert", "urban"] {
-        let sky = |layers| {
-            let params = RtSkyParams {
-                aerosol: Some(AerosolParams {
-                    preset: preset.to_string(),
-                    aod_550: 0.3,
-                    angstrom: None,
-                    scale_height_m: None,
-                    relative_humidity_pct: 0.0,
-                }),
-                layers,
-                ..RtSkyParams::default()
+    eprintln!(
+        "sun zenith  preset       layers  RT layers  dS/I: aureole  mu > 0.1  mu <= 0.1  dDoP      dAoP (deg)"
+    );
+    for sun_zenith_deg in [50.0f64, 80.0] {
+        let sun = SunPosition::new(sun_zenith_deg.to_radians(), 120f64.to_radians()).unwrap();
+        for preset in ["continental", "maritime", "desert", "urban"] {
+            let sky = |layers| {
+                let params = RtSkyParams {
+                    aerosol: Some(AerosolParams {
+                        preset: preset.to_string(),
+                        aod_550: 0.3,
+                        angstrom: None,
+                        scale_height_m: None,
+                        relative_humidity_pct: 0.0,
+                    }),
+                    layers,
+                    ..RtSkyParams::default()
+                };
+                RtSky::new(site(), sun.into(), bands.clone(), params).unwrap()
             };
-            RtSky::new(site(), sun.into(), bands.clone(), params).unwrap()
-        };
-        let reference = sky(64);
-        let mut previous = f64::INFINITY;
-        for layers in [2, 4, 8, 16, 32] {
-            let s = sky(layers);
-            let e = table_errors(&s, &reference, sun.dir_world());
-            eprintln!(
-                "{preset:11}  {layers:6}  {:9}  {:13.2e}  {:8.2e}  {:9.2e}  {:8.2e}  {:.2e}",
-                s.layers()[0].len(),
-                e[0],
-                e[1],
-                e[2],
-                e[3],
-                e[4]
-            );
-            // above mu = 0.1 (the aureole and the rest of the sky)
-            let worst = e[0].max(e[1]);
-            assert!(worst < previous, "{preset}, {layers} layers: {e:?} (must fall with the layers)");
-            previous = worst;
-            if layers == RtSkyParams::default().layers {
-                assert!(e[1] < 1e-3 && e[3] < 1e-3 && e[4] < 0.3, "{preset} at the default: {e:?}");
+            let reference = sky(64);
+            let mut previous = f64::INFINITY;
+            for layers in [2, 4, 8, 16, 32] {
+                let s = sky(layers);
+                let e = table_errors(&s, &reference, sun.dir_world());
+                eprintln!(
+                    "{sun_zenith_deg:10}  {preset:11}  {layers:6}  {:9}  {:13.2e}  {:8.2e}  {:9.2e}  {:8.2e}  {:.2e}",
+                    s.layers()[0].len(),
+                    e[0],
+                    e[1],
+                    e[2],
+                    e[3],
+                    e[4]
+                );
+                // above mu = 0.1 (the aureole and the rest of the sky); with the sun at 80 deg
+                // the aureole reaches the horizon, whose grazing views carry an error of the
+                // TMS correction that does not fall with the layers (docs/PHYSICS.md sec. 6.8),
+                // so there only the sky above mu = 0.1
+                let worst = if sun_zenith_deg < 60.0 { e[0].max(e[1]) } else { e[1] };
+                assert!(worst < previous, "{preset}, {layers} layers: {e:?} (must fall with the layers)");
+                previous = worst;
+                if layers == RtSkyParams::default().layers {
+                    assert!(
+                        e[0] < 1e-3 && e[1] < 1e-3 && e[3] < 1e-3 && e[4] < 0.3,
+                        "{preset} at the default: {e:?}"
+                    );
+                }
             }
         }
     }

@@ -20,8 +20,9 @@ pub struct RtSkyParams {
     /// pressure steps) and every exponential aerosol in as many of its own, plus two thin
     /// layers near the ground ([`skypol_rt::atmosphere::mixed_layers`]). For molecules alone
     /// they matter only through the pseudo-spherical beam; with particles they are the
-    /// vertical resolution of the mixture, and the sky's cost is proportional to their
-    /// number (docs/PHYSICS.md sec. 6.8 gives the error).
+    /// vertical resolution of the mixture, and the sky's cost grows with their number
+    /// (docs/PHYSICS.md sec. 6.8 gives the error, sec. 6.12 the cost). Default
+    /// [`LAYERS_DEFAULT`].
     pub layers: usize,
     /// Molecular depolarization ratio, [0, 0.1] (air 0.0279, Bodhaine et al. 1999).
     pub rho: f64,
@@ -52,6 +53,9 @@ pub struct RtSkyParams {
     pub vector_terms: usize,
 }
 
+/// Default of [`RtSkyParams::layers`].
+pub const LAYERS_DEFAULT: usize = 8;
+
 /// Default of [`RtSkyParams::vector_terms`].
 pub const VECTOR_TERMS_DEFAULT: usize = 8;
 
@@ -63,7 +67,7 @@ impl Default for RtSkyParams {
         Self {
             ground_albedo: vec![0.2],
             streams: 8,
-            layers: 8,
+            layers: LAYERS_DEFAULT,
             rho: RHO_AIR_BODHAINE_1999,
             pressure_hpa: None,
             view_nodes: VIEW_NODES_DEFAULT,

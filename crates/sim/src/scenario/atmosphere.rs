@@ -39,7 +39,8 @@ use std::ops::RangeInclusive;
 
 use serde::{Deserialize, Serialize};
 use skypol_sky::sky_rt::{
-    AerosolParams, CloudDeck, RtSkyParams, SingleScatterCorrection, VECTOR_TERMS_DEFAULT, VIEW_NODES_DEFAULT,
+    AerosolParams, CloudDeck, LAYERS_DEFAULT, RtSkyParams, SingleScatterCorrection, VECTOR_TERMS_DEFAULT,
+    VIEW_NODES_DEFAULT,
 };
 
 use super::site::check_range;
@@ -83,7 +84,9 @@ pub struct AtmosphereConfig {
     /// Gauss nodes per hemisphere, 2..=32.
     pub streams: usize,
     /// Layers of equal optical depth of the molecules and of each aerosol, 1..=64
-    /// ([`RtSkyParams::layers`]).
+    /// ([`RtSkyParams::layers`]). Always written, so every scenario with an `[atmosphere]`
+    /// table got a new hash when it was added (the particle sky's layering changed with it;
+    /// a molecular or deck-only sky gives the same results as before under its new hash).
     pub layers: usize,
     /// Single-scatter correction of the truncated particle sky: one of
     /// [`SingleScatterCorrection::NAMES`] ("tms" default).
@@ -124,7 +127,7 @@ impl Default for AtmosphereConfig {
             aerosol_scale_height_m: None,
             relative_humidity: None,
             streams: 8,
-            layers: RtSkyParams::default().layers,
+            layers: LAYERS_DEFAULT,
             single_scatter_correction: "tms".to_string(),
             vector_terms: VECTOR_TERMS_DEFAULT,
             view_nodes: VIEW_NODES_DEFAULT,
@@ -211,7 +214,7 @@ impl AtmosphereConfig {
             "atmosphere.layers",
             self.layers,
             RtSkyParams::LAYERS,
-            "layers of equal optical depth of the molecules and of each aerosol",
+            "layers of equal optical depth of the molecules and of each aerosol, which also gets two thin layers near the ground",
         )?;
         let correction = SingleScatterCorrection::from_name(&self.single_scatter_correction).ok_or_else(|| {
             let names = SingleScatterCorrection::NAMES;
@@ -384,7 +387,7 @@ mod tests {
         assert_eq!(parse("").params("f").unwrap().single_scatter_correction, SingleScatterCorrection::Tms);
         let p = parse("single_scatter_correction = \"none\"").params("f").unwrap();
         assert_eq!(p.single_scatter_correction, SingleScatterCorrection::None);
-        assert_eq!(parse("").params("f").unwrap().layers, 8);
+        assert_eq!(parse("").params("f").unwrap().layers, LAYERS_DEFAULT);
         assert_eq!(parse("layers = 4").params("f").unwrap().layers, 4);
         for bad in ["layers = 0", "layers = 65"] {
             let e = parse(bad).params("f").unwrap_err();
@@ -501,6 +504,20 @@ mod tests {
             "\"relative_humidity\":70.0",
         );
         assert_eq!(back.relative_humidity, Some(70.0));
+    }
+
+    /// `layers` is always written, at its default too (the particle sky's layering changed
+    /// with the key, so the hash of a scenario with an `[atmosphere]` table changed with it).
+    #[test]
+    fn layers_is_always_written() {
+        use crate::scenario::Scenario;
+        let text = "[site]\nlatitude_deg = 28.2\nlongitude_deg = 112.9\nstart_utc = \"2024-06-21T04:00:00Z\"\n\
+                    [sky]\nmodel = \"vrt\"\nbands = \"single-550\"\n[atmosphere]\n";
+        let json = serde_json::to_string(&Scenario::parse(text, "t.toml").unwrap()).unwrap();
+        assert!(json.contains("\"layers\":8"), "{json}");
+        let json = serde_json::to_string(&Scenario::parse(&format!("{text}layers = 5\n"), "t.toml").unwrap())
+            .unwrap();
+        assert!(json.contains("\"layers\":5"), "{json}");
     }
 
     /// `view_nodes`: omitted or at the default 64 it is not written; 128 is.
