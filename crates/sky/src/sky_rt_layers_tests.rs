@@ -91,11 +91,9 @@ fn the_layering_error_of_a_particle_sky_falls_with_the_layers() {
                     e[3],
                     e[4]
                 );
-                // above mu = 0.1 (the aureole and the rest of the sky); with the sun at 80 deg
-                // the aureole reaches the horizon, whose grazing views carry an error of the
-                // TMS correction that does not fall with the layers (docs/PHYSICS.md sec. 6.8),
-                // so there only the sky above mu = 0.1
-                let worst = if sun_zenith_deg < 60.0 { e[0].max(e[1]) } else { e[1] };
+                // above mu = 0.1 (the aureole, which with the sun at 80 deg reaches the
+                // horizon, and the rest of the sky)
+                let worst = e[0].max(e[1]);
                 assert!(worst < previous, "{preset}, {layers} layers: {e:?} (must fall with the layers)");
                 previous = worst;
                 if layers == RtSkyParams::default().layers {
@@ -105,6 +103,56 @@ fn the_layering_error_of_a_particle_sky_falls_with_the_layers() {
                     );
                 }
             }
+        }
+    }
+}
+
+/// The grazing views converge in the layers with the TMS correction as without it (urban
+/// aerosol, toward the horizon at sun zenith 50 deg and in the aureole, which reaches the
+/// horizon, at 80 deg; printed with `cargo test --release -p skypol-sky --lib grazing --
+/// --nocapture`). Before the correction's horizon node kept the lowest layer
+/// (`tms::tests::the_horizon_node_keeps_the_lowest_layer`) the corrected sky's error there did
+/// not fall from 24 layers on (3.2e-3 of I at 80 deg against 3.5e-5 without the correction).
+#[test]
+fn the_grazing_views_converge_in_the_layers_with_the_tms_correction() {
+    let bands = SpectralBands::single(550.0).unwrap();
+    for (sun_zenith_deg, slot) in [(50.0f64, 2), (80.0, 0)] {
+        let sun = SunPosition::new(sun_zenith_deg.to_radians(), 120f64.to_radians()).unwrap();
+        let mut errors = Vec::new();
+        for correction in [SingleScatterCorrection::Tms, SingleScatterCorrection::None] {
+            let sky = |layers| {
+                let params = RtSkyParams {
+                    aerosol: Some(AerosolParams {
+                        preset: "urban".to_string(),
+                        aod_550: 0.3,
+                        angstrom: None,
+                        scale_height_m: None,
+                        relative_humidity_pct: 0.0,
+                    }),
+                    layers,
+                    single_scatter_correction: correction,
+                    ..RtSkyParams::default()
+                };
+                RtSky::new(site(), sun.into(), bands.clone(), params).unwrap()
+            };
+            let reference = sky(64);
+            let e: Vec<f64> = [16, 24, 32]
+                .into_iter()
+                .map(|l| table_errors(&sky(l), &reference, sun.dir_world())[slot])
+                .collect();
+            eprintln!(
+                "sun zenith {sun_zenith_deg}, {}: {} at 16 / 24 / 32 layers: {:.2e} / {:.2e} / {:.2e}",
+                correction.name(),
+                ["aureole", "mu > 0.1", "mu <= 0.1"][slot],
+                e[0],
+                e[1],
+                e[2]
+            );
+            errors.push(e);
+        }
+        // with the correction as without it, the error does not rise from 16 to 32 layers
+        for e in &errors {
+            assert!(e[2] <= 1.01 * e[0] && e[1] <= 1.01 * e[0], "{errors:?}");
         }
     }
 }

@@ -228,14 +228,16 @@ impl TmsTable {
 
 /// The path factor of a layer (Nakajima & Tanaka 1988 eq. 14, plane-parallel beam):
 /// `G = omega' (1/mu) int_layer exp(-t/mu0) exp(-(T - t)/mu) dt` for a layer of scaled optical
-/// depth `d` and albedo `omega'` whose top is at scaled depth `top` in an atmosphere of scaled
-/// depth `total`, sun cosine `mu0` > 0, view cosine `mu` >= 0 (the horizon's limit at 0). The
-/// integral is referred to the end of the layer where the integrand is largest, so that no
-/// exponential overflows (low sun, thick deck).
-pub fn path_factor(omega: f64, d: f64, top: f64, total: f64, mu0: f64, mu: f64) -> f64 {
+/// depth `d` and albedo `omega'` whose top is at scaled depth `top` and which has the scaled
+/// depth `below` beneath it (`T = top + d + below`), sun cosine `mu0` > 0, view cosine `mu` >= 0
+/// (the horizon's limit at 0: only the lowest layer, `below = 0` exactly, sees the ground; a
+/// `below` formed as `T - top - d` can be a rounding error above 0, which would zero the lowest
+/// layer at the horizon). The integral is referred to the end of the layer where the integrand
+/// is largest, so that no exponential overflows (low sun, thick deck).
+pub fn path_factor(omega: f64, d: f64, top: f64, below: f64, mu0: f64, mu: f64) -> f64 {
     if mu <= mu0 {
         // from the bottom: y above the layer's bottom, exponent -(top + d)/mu0 - b/mu - y a
-        let b = (total - top - d).max(0.0);
+        let b = below.max(0.0);
         if mu <= 0.0 {
             return if b > 0.0 { 0.0 } else { omega * (-(top + d) / mu0).exp() };
         }
@@ -243,10 +245,10 @@ pub fn path_factor(omega: f64, d: f64, top: f64, total: f64, mu0: f64, mu: f64) 
         let f = if a * d < 1e-12 { d / mu } else { -(-a * d).exp_m1() / (a * mu) };
         omega * (-(top + d) / mu0 - b / mu).exp() * f
     } else {
-        // from the top: x below the layer's top, exponent -top/mu0 - (total - top)/mu - x a
+        // from the top: x below the layer's top, exponent -top/mu0 - (d + below)/mu - x a
         let a = 1.0 / mu0 - 1.0 / mu; // > 0
         let f = if a * d < 1e-12 { d / mu } else { -(-a * d).exp_m1() / (a * mu) };
-        omega * (-top / mu0 - (total - top) / mu).exp() * f
+        omega * (-top / mu0 - (d + below) / mu).exp() * f
     }
 }
 
@@ -364,14 +366,18 @@ impl TmsBand {
         if self.peak.is_empty() {
             return out;
         }
-        let total: f64 = self.layers.iter().map(|l| l.d).sum();
+        // the scaled depth below each layer, summed from the ground up (0 for the lowest)
+        let mut below = vec![0.0; self.layers.len()];
+        for k in (1..self.layers.len()).rev() {
+            below[k - 1] = below[k] + self.layers[k].d;
+        }
         let nr = self.tail_a1.len();
         for (j, &mu) in grid_mu().iter().enumerate() {
             // A_r(mu) = sum_k G_k(mu) c_kr, and the peak's
             let (mut a, mut a_peak, mut top) = (vec![0.0; nr], 0.0, 0.0);
-            for l in &self.layers {
+            for (l, &b) in self.layers.iter().zip(&below) {
                 if l.peak != 0.0 || l.coef.iter().any(|&c| c != 0.0) {
-                    let g = path_factor(l.omega, l.d, top, total, mu0, mu);
+                    let g = path_factor(l.omega, l.d, top, b, mu0, mu);
                     for (ar, c) in a.iter_mut().zip(&l.coef) {
                         *ar += g * c;
                     }

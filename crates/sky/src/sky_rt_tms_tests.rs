@@ -124,6 +124,53 @@ fn table_equals_the_direct_correction() {
     }
 }
 
+/// The table's horizon node keeps the lowest layer. At the horizon (mu = 0) only the lowest
+/// layer sees the ground; the depth below a layer was once formed as `total - top - d`, which
+/// rounding can leave a hair above 0 for the lowest layer, and the table's horizon node then
+/// dropped the whole correction there (found with urban aerosol in 24 layers, sun zenith 80
+/// deg: 3.2e-3 of I at view zenith 89.97 deg; docs/PHYSICS.md sec. 6.8). Table against the
+/// direct correction at grazing views near the sun's azimuth, for layer counts 8 to 32.
+#[test]
+fn the_horizon_node_keeps_the_lowest_layer() {
+    let bands = SpectralBands::single(550.0).unwrap();
+    let sun = SunPosition::new(80f64.to_radians(), 2.0).unwrap();
+    let s = sun.dir_world();
+    let ts = TmsSun::of(s);
+    for layers in [8, 16, 24, 32] {
+        let params = RtSkyParams {
+            aerosol: Some(AerosolParams {
+                preset: "urban".to_string(),
+                aod_550: 0.3,
+                angstrom: None,
+                scale_height_m: None,
+                relative_humidity_pct: 0.0,
+            }),
+            layers,
+            ..RtSkyParams::default()
+        };
+        let sky = RtSky::new(site(), sun.into(), bands.clone(), params).unwrap();
+        let c = sky.tms.as_ref().unwrap();
+        let (band, table) = (&c.bands[0], &c.fixed.as_ref().unwrap()[0]);
+        let f0 = crate::solar_spectrum::f0_for_bands(sky.bands()).unwrap()[0];
+        let mut worst = 0.0f64;
+        for zenith_deg in [89.9, 89.95, 89.97, 89.99] {
+            for azimuth_offset_deg in [-10.0, -3.0, 0.0, 4.0, 12.0] {
+                let v = dir_from_zenith_azimuth(
+                    f64::to_radians(zenith_deg),
+                    2.0 + f64::to_radians(azimuth_offset_deg),
+                );
+                let (mu, cp, sp) = geometry(s, v).1.unwrap();
+                let direct =
+                    tms_correction_down(&band.phases, 8, &sky.layers()[0], ts.mu0, mu, sp.atan2(cp), f0);
+                let tab = table.eval(&ts.stencil(mu, cp, sp));
+                let i = iqu(&sky, 0.0, v)[0];
+                worst = worst.max((0..3).map(|k| (tab[k] - direct[k]).abs()).fold(0.0, f64::max) / i);
+            }
+        }
+        assert!(worst < 1e-3, "{layers} layers: table - direct {worst:e} of I at grazing views");
+    }
+}
+
 /// (b) The corrected 8-stream continental sky (AOD 0.3, 550 nm, sun zenith 40 deg,
 /// pseudo-spherical beam, albedo 0.2) against 24 streams (corrected too), in the sun's
 /// vertical toward the zenith: within 1 % from 3 deg out, where without the correction it is
@@ -306,12 +353,12 @@ fn path_factor_is_the_layer_integral() {
             .sum::<f64>()
             * h
             / mu;
-        let g = path_factor(omega, d, top, total, mu0, mu);
+        let g = path_factor(omega, d, top, total - top - d, mu0, mu);
         assert!((g - omega * q).abs() <= 1e-6 * g, "{mu0} {mu}: {g} vs {}", omega * q);
     }
     // horizon: only the bottom layer sees the ground, at the beam's transmittance to its bottom
-    assert_eq!(path_factor(omega, d, top, total, 0.5, 0.0), 0.0);
-    assert!((path_factor(omega, d, 0.6, total, 0.5, 0.0) - omega * (-2.0f64).exp()).abs() < 1e-15);
-    let g = path_factor(1.0, 40.0, 0.0, 40.0, 0.02, 0.9);
+    assert_eq!(path_factor(omega, d, top, total - top - d, 0.5, 0.0), 0.0);
+    assert!((path_factor(omega, d, 0.6, 0.0, 0.5, 0.0) - omega * (-2.0f64).exp()).abs() < 1e-15);
+    let g = path_factor(1.0, 40.0, 0.0, 0.0, 0.02, 0.9);
     assert!(g.is_finite() && g >= 0.0, "{g}");
 }
