@@ -65,15 +65,17 @@ pub fn tms_correction_down(
         .iter()
         .map(|l| delta_m_scaling(l.optical_depth, l.single_scattering_albedo, parts[l.phase].0))
         .collect();
-    let total: f64 = scaled.iter().map(|s| s.0).sum();
+    // the scaled depth below each layer, summed from the ground up (0 for the lowest)
+    let mut below = vec![0.0; scaled.len()];
+    for k in (1..scaled.len()).rev() {
+        below[k - 1] = below[k] + scaled[k].0;
+    }
     let (mut da1, mut db1, mut top) = (0.0, 0.0, 0.0);
-    for (l, &(d, omega)) in layers.iter().zip(&scaled) {
+    for ((l, &(d, omega)), &b) in layers.iter().zip(&scaled).zip(&below) {
         let (_, a1, b1) = parts[l.phase];
         if a1 != 0.0 || b1 != 0.0 {
-            let a = 1.0 / mu0 - 1.0 / mu;
-            let integral = if (a * d).abs() < 1e-12 { d } else { -(-a * d).exp_m1() / a };
-            // (1/mu) int_0^d exp(-(top + x)/mu0) exp(-(total - top - x)/mu) dx
-            let g = omega * (-top / mu0 - (total - top) / mu).exp() * integral / mu;
+            // (1/mu) int_0^d exp(-(top + x)/mu0) exp(-(d + b - x)/mu) dx, without overflow
+            let g = path_factor(omega, d, top, b, mu0, mu);
             da1 += a1 * g;
             db1 += b1 * g;
         }
@@ -93,6 +95,32 @@ pub fn tms_correction_down(
     let chi2 = 2.0 * ey.atan2(ex);
     let p = -db1 * norm;
     [da1 * norm, p * chi2.cos(), p * chi2.sin()]
+}
+
+/// The path factor of a layer (Nakajima & Tanaka 1988 eq. 14, plane-parallel beam):
+/// `G = omega' (1/mu) int_layer exp(-t/mu0) exp(-(T - t)/mu) dt` for a layer of scaled optical
+/// depth `d` and albedo `omega'` whose top is at scaled depth `top` and which has the scaled
+/// depth `below` beneath it (`T = top + d + below`), sun cosine `mu0` > 0, view cosine `mu` >= 0
+/// (the horizon's limit at 0: only the lowest layer, `below = 0` exactly, sees the ground; a
+/// `below` formed as `T - top - d` can be a rounding error above 0, which would zero the lowest
+/// layer at the horizon). The integral is referred to the end of the layer where the integrand
+/// is largest, so that no exponential overflows (low sun, thick deck).
+pub fn path_factor(omega: f64, d: f64, top: f64, below: f64, mu0: f64, mu: f64) -> f64 {
+    if mu <= mu0 {
+        // from the bottom: y above the layer's bottom, exponent -(top + d)/mu0 - b/mu - y a
+        let b = below.max(0.0);
+        if mu <= 0.0 {
+            return if b > 0.0 { 0.0 } else { omega * (-(top + d) / mu0).exp() };
+        }
+        let a = 1.0 / mu - 1.0 / mu0; // >= 0
+        let f = if a * d < 1e-12 { d / mu } else { -(-a * d).exp_m1() / (a * mu) };
+        omega * (-(top + d) / mu0 - b / mu).exp() * f
+    } else {
+        // from the top: x below the layer's top, exponent -top/mu0 - (d + below)/mu - x a
+        let a = 1.0 / mu0 - 1.0 / mu; // > 0
+        let f = if a * d < 1e-12 { d / mu } else { -(-a * d).exp_m1() / (a * mu) };
+        omega * (-top / mu0 - (d + below) / mu).exp() * f
+    }
 }
 
 #[cfg(test)]

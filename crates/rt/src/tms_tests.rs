@@ -165,3 +165,60 @@ fn tms_makes_the_aureole_converge_in_streams() {
         }
     }
 }
+
+/// The path factor against a midpoint-rule quadrature of its integral, for a view above and
+/// below the sun's elevation and at the horizon (its limit), and a thick low-sun layer without
+/// overflow.
+#[test]
+fn path_factor_is_the_layer_integral() {
+    let (omega, d, top, total) = (0.9, 0.4, 0.3, 1.0);
+    for (mu0, mu) in [(0.7, 0.3), (0.3, 0.7), (0.5, 0.5), (0.5, 1e-3)] {
+        let n = 200_000;
+        let h = d / n as f64;
+        let q: f64 = (0..n)
+            .map(|k| {
+                let t = top + (k as f64 + 0.5) * h;
+                (-t / mu0 - (total - t) / mu).exp()
+            })
+            .sum::<f64>()
+            * h
+            / mu;
+        let g = path_factor(omega, d, top, total - top - d, mu0, mu);
+        assert!((g - omega * q).abs() <= 1e-6 * g, "{mu0} {mu}: {g} vs {}", omega * q);
+    }
+    // horizon: only the bottom layer sees the ground, at the beam's transmittance to its bottom
+    assert_eq!(path_factor(omega, d, top, total - top - d, 0.5, 0.0), 0.0);
+    assert!((path_factor(omega, d, 0.6, 0.0, 0.5, 0.0) - omega * (-2.0f64).exp()).abs() < 1e-15);
+    let g = path_factor(1.0, 40.0, 0.0, 0.0, 0.02, 0.9);
+    assert!(g.is_finite() && g >= 0.0, "{g}");
+}
+
+/// The direct correction at grazing views under a thick layer: the path integral is referred
+/// to the end of the layer where it is largest (`path_factor`), so `exp(d / mu)` never
+/// overflows into `inf * 0` (a NaN before, e.g. tau 20 at mu = 1e-3), and the share of a layer
+/// above the lowest vanishes toward the horizon.
+#[test]
+fn direct_correction_is_finite_at_grazing_views_under_a_thick_layer() {
+    let peaked = particle(0.85, 400);
+    let phases = vec![GreekCoefficients::rayleigh(0.0).unwrap(), peaked];
+    let layer = |tau: f64, phase: usize, z_bottom_m: f64| Layer {
+        optical_depth: tau,
+        single_scattering_albedo: 1.0,
+        phase,
+        z_top_m: z_bottom_m + 1000.0,
+        z_bottom_m,
+        scale_height_m: None,
+    };
+    let layers = [layer(0.05, 0, 2000.0), layer(20.0, 1, 1000.0), layer(0.05, 0, 0.0)];
+    for mu in [1e-2, 1e-3, 1e-5] {
+        for phi in [0.0, 0.3, 3.0] {
+            let c = tms_correction_down(&phases, 8, &layers, 0.8, mu, phi, 1.0);
+            assert!(c.iter().all(|v| v.is_finite()), "mu {mu}, phi {phi}: {c:?}");
+            // the deck is not the lowest layer: at grazing views its share falls as
+            // exp(-0.05 / mu) (the molecular layer below it, which has no tail)
+            if mu < 1e-4 {
+                assert!(c.iter().all(|v| v.abs() < 1e-100), "mu {mu}, phi {phi}: {c:?}");
+            }
+        }
+    }
+}

@@ -6,7 +6,7 @@
 //! The correction of the downward radiance at view cosine `mu` is
 //! `Delta I = F0/(4 pi) sum_k G_k(mu; mu0) D1_k(Theta)` and the polarized part (along the normal
 //! of the scattering plane) `P = -F0/(4 pi) sum_k G_k(mu; mu0) Db_k(Theta)`, with `G_k` the
-//! path factor of layer `k` ([`path_factor`]) and `D_k = [F_k - cut(F_k) + f_k peak] / (1 - f_k)`
+//! path factor of layer `k` ([`skypol_rt::tms::path_factor`]) and `D_k = [F_k - cut(F_k) + f_k peak] / (1 - f_k)`
 //! the first column of the difference of the untruncated (scaled by `1/(1 - f_k)`) and the
 //! truncated matrix (`cut` = the first `2N` terms, `peak_l = 2l + 1` in alpha1 only). A layer's
 //! matrix is a mixture of a few components (molecules, aerosol, droplets), so `F - cut(F)` is
@@ -42,6 +42,7 @@ use glam::DVec3;
 use skypol_rt::GreekCoefficients;
 use skypol_rt::atmosphere::MixedAtmosphere;
 use skypol_rt::phase::delta_m_scaling;
+use skypol_rt::tms::path_factor;
 // the view-cosine layout of the radiance tables, which these tables share
 use skypol_rt::table::{MU_SPLIT, S_SPLIT, U_SPLIT};
 
@@ -223,32 +224,6 @@ impl TmsTable {
             }
         }
         out
-    }
-}
-
-/// The path factor of a layer (Nakajima & Tanaka 1988 eq. 14, plane-parallel beam):
-/// `G = omega' (1/mu) int_layer exp(-t/mu0) exp(-(T - t)/mu) dt` for a layer of scaled optical
-/// depth `d` and albedo `omega'` whose top is at scaled depth `top` and which has the scaled
-/// depth `below` beneath it (`T = top + d + below`), sun cosine `mu0` > 0, view cosine `mu` >= 0
-/// (the horizon's limit at 0: only the lowest layer, `below = 0` exactly, sees the ground; a
-/// `below` formed as `T - top - d` can be a rounding error above 0, which would zero the lowest
-/// layer at the horizon). The integral is referred to the end of the layer where the integrand
-/// is largest, so that no exponential overflows (low sun, thick deck).
-pub fn path_factor(omega: f64, d: f64, top: f64, below: f64, mu0: f64, mu: f64) -> f64 {
-    if mu <= mu0 {
-        // from the bottom: y above the layer's bottom, exponent -(top + d)/mu0 - b/mu - y a
-        let b = below.max(0.0);
-        if mu <= 0.0 {
-            return if b > 0.0 { 0.0 } else { omega * (-(top + d) / mu0).exp() };
-        }
-        let a = 1.0 / mu - 1.0 / mu0; // >= 0
-        let f = if a * d < 1e-12 { d / mu } else { -(-a * d).exp_m1() / (a * mu) };
-        omega * (-(top + d) / mu0 - b / mu).exp() * f
-    } else {
-        // from the top: x below the layer's top, exponent -top/mu0 - (d + below)/mu - x a
-        let a = 1.0 / mu0 - 1.0 / mu; // > 0
-        let f = if a * d < 1e-12 { d / mu } else { -(-a * d).exp_m1() / (a * mu) };
-        omega * (-top / mu0 - (d + below) / mu).exp() * f
     }
 }
 

@@ -335,30 +335,3 @@ fn particle_sky_paths_agree() {
     eprintln!("moving against fixed sun, corrected particle sky: {worst:.2e} of I");
     assert!(worst < 1e-3, "{worst}");
 }
-
-/// The path factor against a midpoint-rule quadrature of its integral, for a view above and
-/// below the sun's elevation and at the horizon (its limit), and a thick low-sun layer without
-/// overflow.
-#[test]
-fn path_factor_is_the_layer_integral() {
-    let (omega, d, top, total) = (0.9, 0.4, 0.3, 1.0);
-    for (mu0, mu) in [(0.7, 0.3), (0.3, 0.7), (0.5, 0.5), (0.5, 1e-3)] {
-        let n = 200_000;
-        let h = d / n as f64;
-        let q: f64 = (0..n)
-            .map(|k| {
-                let t = top + (k as f64 + 0.5) * h;
-                (-t / mu0 - (total - t) / mu).exp()
-            })
-            .sum::<f64>()
-            * h
-            / mu;
-        let g = path_factor(omega, d, top, total - top - d, mu0, mu);
-        assert!((g - omega * q).abs() <= 1e-6 * g, "{mu0} {mu}: {g} vs {}", omega * q);
-    }
-    // horizon: only the bottom layer sees the ground, at the beam's transmittance to its bottom
-    assert_eq!(path_factor(omega, d, top, total - top - d, 0.5, 0.0), 0.0);
-    assert!((path_factor(omega, d, 0.6, 0.0, 0.5, 0.0) - omega * (-2.0f64).exp()).abs() < 1e-15);
-    let g = path_factor(1.0, 40.0, 0.0, 0.0, 0.02, 0.9);
-    assert!(g.is_finite() && g >= 0.0, "{g}");
-}
