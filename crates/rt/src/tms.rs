@@ -27,7 +27,7 @@ use std::f64::consts::PI;
 
 /// The TMS correction of the downward Stokes `[I, Q, U]` at the ground for the solar beam at
 /// cosine `mu0` (> 0) and flux `solar_flux` (per unit area normal to the beam), view cosine
-/// `mu` (> 0, the light travels downward at that cosine) and azimuth `phi_rad` of travel
+/// `mu` (>= 0, the light travels downward at that cosine; 0 is the horizon's limit) and azimuth `phi_rad` of travel
 /// relative to the beam (the conventions of [`crate::Solution::ground_down`]), for `layers`
 /// (top first, unscaled optical depths) whose phase matrices `phases` the solver truncated by
 /// delta-M to `2 streams` terms (`streams` = the solver's nodes per hemisphere). A phase with
@@ -42,6 +42,7 @@ pub fn tms_correction_down(
     phi_rad: f64,
     solar_flux: f64,
 ) -> [f64; 3] {
+    debug_assert!(mu >= 0.0 && mu0 > 0.0, "mu {mu}, mu0 {mu0}");
     // the difference matrix per phase (first column) at the scattering angle
     let (s0, su) = ((1.0 - mu0 * mu0).max(0.0).sqrt(), (1.0 - mu * mu).max(0.0).sqrt());
     let k_in = [s0, 0.0, -mu0];
@@ -110,7 +111,8 @@ pub fn path_factor(omega: f64, d: f64, top: f64, below: f64, mu0: f64, mu: f64) 
         // from the bottom: y above the layer's bottom, exponent -(top + d)/mu0 - b/mu - y a
         let b = below.max(0.0);
         if mu <= 0.0 {
-            return if b > 0.0 { 0.0 } else { omega * (-(top + d) / mu0).exp() };
+            // the lowest layer of non-zero depth: a layer of none scatters nothing
+            return if b > 0.0 || d <= 0.0 { 0.0 } else { omega * (-(top + d) / mu0).exp() };
         }
         let a = 1.0 / mu - 1.0 / mu0; // >= 0
         let f = if a * d < 1e-12 { d / mu } else { -(-a * d).exp_m1() / (a * mu) };

@@ -6,8 +6,8 @@
 //! The correction of the downward radiance at view cosine `mu` is
 //! `Delta I = F0/(4 pi) sum_k G_k(mu; mu0) D1_k(Theta)` and the polarized part (along the normal
 //! of the scattering plane) `P = -F0/(4 pi) sum_k G_k(mu; mu0) Db_k(Theta)`, with `G_k` the
-//! path factor of layer `k` ([`skypol_rt::tms::path_factor`]) and `D_k = [F_k - cut(F_k) + f_k peak] / (1 - f_k)`
-//! the first column of the difference of the untruncated (scaled by `1/(1 - f_k)`) and the
+//! path factor of layer `k` ([`skypol_rt::tms::path_factor`]) and
+//! `D_k = [F_k - cut(F_k) + f_k peak] / (1 - f_k)` the first column of the difference of the untruncated (scaled by `1/(1 - f_k)`) and the
 //! truncated matrix (`cut` = the first `2N` terms, `peak_l = 2l + 1` in alpha1 only). A layer's
 //! matrix is a mixture of a few components (molecules, aerosol, droplets), so `F - cut(F)` is
 //! the same mixture of the components' tails: `D_k = sum_i c_ki T_i(Theta) + p_k peak(Theta)`,

@@ -127,9 +127,11 @@ fn table_equals_the_direct_correction() {
 /// The table's horizon node keeps the lowest layer. At the horizon (mu = 0) only the lowest
 /// layer sees the ground; the depth below a layer was once formed as `total - top - d`, which
 /// rounding can leave a hair above 0 for the lowest layer, and the table's horizon node then
-/// dropped the whole correction there (found with urban aerosol in 24 layers, sun zenith 80
-/// deg: 3.2e-3 of I at view zenith 89.97 deg; docs/PHYSICS.md sec. 6.8). Table against the
-/// direct correction at grazing views near the sun's azimuth, for layer counts 8 to 32.
+/// dropped the whole correction there (found as a layering error of the urban sky at sun
+/// zenith 80 deg that did not fall from 24 layers on; with the old formula, measured by
+/// reverting it, this test's table was 8.9e-3 of I off the direct correction at 8 layers;
+/// docs/PHYSICS.md sec. 6.8). Table against the direct correction at grazing views near the
+/// sun's azimuth, for layer counts 8 to 32.
 #[test]
 fn the_horizon_node_keeps_the_lowest_layer() {
     let bands = SpectralBands::single(550.0).unwrap();
