@@ -166,11 +166,10 @@ pub const NEAR_GROUND_SPLITS: [f64; 2] = [0.02, 0.05];
 /// split its column into `n_layers` parts of equal optical depth (`-H ln(1 - c k / n)` above the
 /// ground with `c = 1 - exp(-(z_top - z_ground) / H)` its column's share below the top of the
 /// atmosphere; `H ln(n / (n - k))` for `H` well below 100 km; so the mixing ratio is resolved
-/// where the particles are) and the near-ground splits
-/// [`NEAR_GROUND_SPLITS`] `H`. Layer k's mixture is its average, so the layering is the
-/// particle sky's vertical discretization; its error: docs/PHYSICS.md sec. 6.8. Per layer the
-/// optical depths add; the
-/// single-scattering albedo is `(tau_R + sum omega_p tau_p) / (tau_R + sum tau_p)` and the phase
+/// where the particles are) and the near-ground splits [`NEAR_GROUND_SPLITS`] `H`. Layer k's
+/// mixture is its average, so the layering is the particle sky's vertical discretization; its
+/// error: docs/PHYSICS.md sec. 6.8. Per layer the optical depths add; the single-scattering
+/// albedo is `(tau_R + sum omega_p tau_p) / (tau_R + sum tau_p)` and the phase
 /// matrix the scattering-weighted mixture ([`GreekCoefficients::mix`]). The spherical-beam scale
 /// height of a layer is that of its largest extinction: molecular (from the pressures),
 /// exponential particles (their H), uniform particles (None: constant extinction).
@@ -270,15 +269,20 @@ pub fn mixed_layers(
 mod tests {
     use super::*;
 
+    /// An isotropic scatterer of single-scattering albedo `omega` at 550 nm.
+    fn isotropic(omega: f64) -> ParticleOptics {
+        ParticleOptics {
+            wavelength_nm: 550.0,
+            extinction: 1.0,
+            single_scattering_albedo: omega,
+            phase: GreekCoefficients::isotropic(),
+        }
+    }
+
     #[test]
     fn mixed_layers_conserve_the_optical_depths() {
         let ray = GreekCoefficients::rayleigh(0.0).unwrap();
-        let iso = ParticleOptics {
-            wavelength_nm: 550.0,
-            extinction: 1.0,
-            single_scattering_albedo: 0.8,
-            phase: GreekCoefficients::isotropic(),
-        };
+        let iso = isotropic(0.8);
         let cloud = ParticleOptics { single_scattering_albedo: 1.0, ..iso.clone() };
         let parts = [
             Particles {
@@ -315,12 +319,7 @@ mod tests {
     #[test]
     fn an_exponential_population_gets_layers_of_equal_optical_depth() {
         let ray = GreekCoefficients::rayleigh(0.0).unwrap();
-        let iso = ParticleOptics {
-            wavelength_nm: 550.0,
-            extinction: 1.0,
-            single_scattering_albedo: 0.9,
-            phase: GreekCoefficients::isotropic(),
-        };
+        let iso = isotropic(0.9);
         let (zg, n) = (300.0, 8);
         // 1 km: the column is all below the top; 20 km (the largest scale height the scenario
         // allows): 1 - e^-4.985 of it, so the bounds are not H ln(n / (n - k))

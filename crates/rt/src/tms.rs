@@ -27,8 +27,8 @@ use std::f64::consts::PI;
 
 /// The TMS correction of the downward Stokes `[I, Q, U]` at the ground for the solar beam at
 /// cosine `mu0` (> 0) and flux `solar_flux` (per unit area normal to the beam), view cosine
-/// `mu` (>= 0, the light travels downward at that cosine; 0 is the horizon's limit) and azimuth `phi_rad` of travel
-/// relative to the beam (the conventions of [`crate::Solution::ground_down`]), for `layers`
+/// `mu` (>= 0, the light travels downward at that cosine; 0 is the horizon's limit) and
+/// azimuth `phi_rad` of travel relative to the beam (the conventions of [`crate::Solution::ground_down`]), for `layers`
 /// (top first, unscaled optical depths) whose phase matrices `phases` the solver truncated by
 /// delta-M to `2 streams` terms (`streams` = the solver's nodes per hemisphere). A phase with
 /// at most `2 streams` terms is not truncated and contributes nothing. Add the result to the
@@ -66,11 +66,7 @@ pub fn tms_correction_down(
         .iter()
         .map(|l| delta_m_scaling(l.optical_depth, l.single_scattering_albedo, parts[l.phase].0))
         .collect();
-    // the scaled depth below each layer, summed from the ground up (0 for the lowest)
-    let mut below = vec![0.0; scaled.len()];
-    for k in (1..scaled.len()).rev() {
-        below[k - 1] = below[k] + scaled[k].0;
-    }
+    let below = depths_below(&scaled.iter().map(|s| s.0).collect::<Vec<_>>());
     let (mut da1, mut db1, mut top) = (0.0, 0.0, 0.0);
     for ((l, &(d, omega)), &b) in layers.iter().zip(&scaled).zip(&below) {
         let (_, a1, b1) = parts[l.phase];
@@ -123,6 +119,17 @@ pub fn path_factor(omega: f64, d: f64, top: f64, below: f64, mu0: f64, mu: f64) 
         let f = if a * d < 1e-12 { d / mu } else { -(-a * d).exp_m1() / (a * mu) };
         omega * (-top / mu0 - (d + below) / mu).exp() * f
     }
+}
+
+/// The optical depth below each of the layers of depths `d` (top first), summed from the ground
+/// up: exactly 0 for the lowest layer, as [`path_factor`] needs at the horizon (`total - top -
+/// d` can round to a hair above 0 there).
+pub fn depths_below(d: &[f64]) -> Vec<f64> {
+    let mut below = vec![0.0; d.len()];
+    for k in (1..d.len()).rev() {
+        below[k - 1] = below[k] + d[k];
+    }
+    below
 }
 
 #[cfg(test)]

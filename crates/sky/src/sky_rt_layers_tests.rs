@@ -5,6 +5,7 @@
 use glam::DVec4;
 use skypol_polar::{LightField, SpectralBands, dir_from_zenith_azimuth};
 
+use super::tests::hazy;
 use super::view_tests::{site, table_errors};
 use super::*;
 
@@ -64,17 +65,7 @@ fn the_layering_error_of_a_particle_sky_falls_with_the_layers() {
         let sun = SunPosition::new(sun_zenith_deg.to_radians(), 120f64.to_radians()).unwrap();
         for preset in ["continental", "maritime", "desert", "urban"] {
             let sky = |layers| {
-                let params = RtSkyParams {
-                    aerosol: Some(AerosolParams {
-                        preset: preset.to_string(),
-                        aod_550: 0.3,
-                        angstrom: None,
-                        scale_height_m: None,
-                        relative_humidity_pct: 0.0,
-                    }),
-                    layers,
-                    ..RtSkyParams::default()
-                };
+                let params = RtSkyParams { layers, ..hazy(preset, 0.3) };
                 RtSky::new(site(), sun.into(), bands.clone(), params).unwrap()
             };
             let reference = sky(64);
@@ -121,18 +112,8 @@ fn the_grazing_views_do_not_get_worse_with_the_layers_with_the_tms_correction() 
         let mut errors = Vec::new();
         for correction in [SingleScatterCorrection::Tms, SingleScatterCorrection::None] {
             let sky = |layers| {
-                let params = RtSkyParams {
-                    aerosol: Some(AerosolParams {
-                        preset: "urban".to_string(),
-                        aod_550: 0.3,
-                        angstrom: None,
-                        scale_height_m: None,
-                        relative_humidity_pct: 0.0,
-                    }),
-                    layers,
-                    single_scatter_correction: correction,
-                    ..RtSkyParams::default()
-                };
+                let params =
+                    RtSkyParams { layers, single_scatter_correction: correction, ..hazy("urban", 0.3) };
                 RtSky::new(site(), sun.into(), bands.clone(), params).unwrap()
             };
             let reference = sky(64);

@@ -266,7 +266,8 @@ fn bad_input_names_the_key() {
     let _ = PI;
 }
 
-fn hazy(preset: &str, aod: f64) -> RtSkyParams {
+/// The default RT sky with the OPAC `preset` at `aod` (550 nm; no aerosol at 0), dry.
+pub(super) fn hazy(preset: &str, aod: f64) -> RtSkyParams {
     RtSkyParams {
         ground_albedo: vec![0.2],
         aerosol: (aod > 0.0).then(|| AerosolParams {

@@ -7,8 +7,8 @@
 //! `Delta I = F0/(4 pi) sum_k G_k(mu; mu0) D1_k(Theta)` and the polarized part (along the normal
 //! of the scattering plane) `P = -F0/(4 pi) sum_k G_k(mu; mu0) Db_k(Theta)`, with `G_k` the
 //! path factor of layer `k` ([`skypol_rt::tms::path_factor`]) and
-//! `D_k = [F_k - cut(F_k) + f_k peak] / (1 - f_k)` the first column of the difference of the untruncated (scaled by `1/(1 - f_k)`) and the
-//! truncated matrix (`cut` = the first `2N` terms, `peak_l = 2l + 1` in alpha1 only). A layer's
+//! `D_k = [F_k - cut(F_k) + f_k peak] / (1 - f_k)` the first column of the difference of the
+//! untruncated (scaled by `1/(1 - f_k)`) and the truncated matrix (`cut` = the first `2N` terms, `peak_l = 2l + 1` in alpha1 only). A layer's
 //! matrix is a mixture of a few components (molecules, aerosol, droplets), so `F - cut(F)` is
 //! the same mixture of the components' tails: `D_k = sum_i c_ki T_i(Theta) + p_k peak(Theta)`,
 //! and the table is `sum_i A_i(mu) T_i(Theta)` (rank <= 3) evaluated on a grid:
@@ -42,7 +42,7 @@ use glam::DVec3;
 use skypol_rt::GreekCoefficients;
 use skypol_rt::atmosphere::MixedAtmosphere;
 use skypol_rt::phase::delta_m_scaling;
-use skypol_rt::tms::path_factor;
+use skypol_rt::tms::{depths_below, path_factor};
 // the view-cosine layout of the radiance tables, which these tables share
 use skypol_rt::table::{MU_SPLIT, S_SPLIT, U_SPLIT};
 
@@ -341,11 +341,7 @@ impl TmsBand {
         if self.peak.is_empty() {
             return out;
         }
-        // the scaled depth below each layer, summed from the ground up (0 for the lowest)
-        let mut below = vec![0.0; self.layers.len()];
-        for k in (1..self.layers.len()).rev() {
-            below[k - 1] = below[k] + self.layers[k].d;
-        }
+        let below = depths_below(&self.layers.iter().map(|l| l.d).collect::<Vec<_>>());
         let nr = self.tail_a1.len();
         for (j, &mu) in grid_mu().iter().enumerate() {
             // A_r(mu) = sum_k G_k(mu) c_kr, and the peak's

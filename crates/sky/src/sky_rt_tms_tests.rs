@@ -139,17 +139,7 @@ fn the_horizon_node_keeps_the_lowest_layer() {
     let s = sun.dir_world();
     let ts = TmsSun::of(s);
     for layers in [8, 16, 24, 32] {
-        let params = RtSkyParams {
-            aerosol: Some(AerosolParams {
-                preset: "urban".to_string(),
-                aod_550: 0.3,
-                angstrom: None,
-                scale_height_m: None,
-                relative_humidity_pct: 0.0,
-            }),
-            layers,
-            ..RtSkyParams::default()
-        };
+        let params = RtSkyParams { layers, ..super::super::tests::hazy("urban", 0.3) };
         let sky = RtSky::new(site(), sun.into(), bands.clone(), params).unwrap();
         let c = sky.tms.as_ref().unwrap();
         let (band, table) = (&c.bands[0], &c.fixed.as_ref().unwrap()[0]);

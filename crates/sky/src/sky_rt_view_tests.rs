@@ -16,18 +16,7 @@ pub(super) fn site() -> Site {
 }
 
 fn continental(aod_550: f64, streams: usize, view_nodes: usize) -> RtSkyParams {
-    RtSkyParams {
-        aerosol: Some(AerosolParams {
-            preset: "continental".to_string(),
-            aod_550,
-            angstrom: None,
-            scale_height_m: None,
-            relative_humidity_pct: 0.0,
-        }),
-        streams,
-        view_nodes,
-        ..RtSkyParams::default()
-    }
+    RtSkyParams { streams, view_nodes, ..super::tests::hazy("continental", aod_550) }
 }
 
 /// Largest table errors of `sky` against `reference` over the reference's exact view zeniths
